@@ -1,0 +1,1 @@
+"""The visual attention model and sampling strategies of vamat."""

@@ -1,0 +1,1 @@
+"""The vamat cell: launcher, orchestrator, recorder and bag player."""

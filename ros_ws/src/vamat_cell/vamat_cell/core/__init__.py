@@ -1,0 +1,1 @@
+"""Plain algorithm modules of vamat_cell: no rclpy import, tested without ROS."""

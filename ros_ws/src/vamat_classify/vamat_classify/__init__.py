@@ -1,0 +1,1 @@
+"""Material classifiers, training, evaluation and fusion of vamat."""

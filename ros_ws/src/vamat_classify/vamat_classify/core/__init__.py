@@ -1,0 +1,1 @@
+"""Plain algorithm modules of vamat_classify: no rclpy import, tested without ROS."""

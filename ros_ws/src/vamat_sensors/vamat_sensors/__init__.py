@@ -1,0 +1,1 @@
+"""The simulated sensing world of vamat."""
