@@ -52,7 +52,7 @@ class SurfaceTexture:
 
 @dataclass(frozen=True)
 class SceneObject:
-    """One object of an object set, at metric scale in its own frame (z up, resting on z=0)."""
+    """One object of an object set, metric, in its own frame: z up, bounding-box centre at the origin."""
 
     object_id: str
     name: str
