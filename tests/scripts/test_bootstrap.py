@@ -1,0 +1,54 @@
+"""The bootstrap: steps keyed by content digests, and a no-op when nothing changed."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import bootstrap
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_digest_follows_content(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.setattr(bootstrap, "ROOT", tmp_path)
+    source = tmp_path / "a.txt"
+    source.write_text("one")
+    first = bootstrap.digest_files([source])
+    assert bootstrap.digest_files([source]) == first
+    source.write_text("two")
+    assert bootstrap.digest_files([source]) != first
+    assert bootstrap.digest_files([source], extra="python3.12") != bootstrap.digest_files([source])
+
+
+def test_stamps_mark_a_step_current(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.setenv("VAMAT_VENV", str(tmp_path / "venv"))
+    assert not bootstrap.is_current("colcon", "abc")
+    bootstrap.mark_current("colcon", "abc")
+    assert bootstrap.is_current("colcon", "abc")
+    assert not bootstrap.is_current("colcon", "abd")
+
+
+def test_workspace_sources_skip_bytecode() -> None:
+    sources = bootstrap.workspace_sources()
+    assert any(path.name == "package.xml" for path in sources)
+    assert not [path for path in sources if path.suffix == ".pyc" or "__pycache__" in path.parts]
+
+
+def test_env_script_reuses_the_prepared_environment() -> None:
+    """From outside the environment, env.py neither reinstalls nor rebuilds when nothing changed."""
+    env = {key: value for key, value in os.environ.items()
+           if key not in (bootstrap.READY_VARIABLE, "PYTHONPATH", "_ROS_WHEELS_BOOTSTRAP_COMPLETE")}
+    command = [sys.executable, str(REPO / "scripts" / "env.py"), "--", "python", "-c",
+               "import os, rclpy, vamat_msgs.msg; print(os.environ['AMENT_PREFIX_PATH'])"]
+    result = subprocess.run(command, capture_output=True, text=True, env=env, check=False)
+    assert result.returncode == 0, result.stderr
+    assert "installing" not in result.stderr and "building" not in result.stderr
+    assert str(bootstrap.INSTALL) in result.stdout
+
+
+def test_env_script_reports_a_missing_command() -> None:
+    command = [sys.executable, str(REPO / "scripts" / "env.py"), "--", "no-such-command-vamat"]
+    result = subprocess.run(command, capture_output=True, text=True, check=False)
+    assert result.returncode == 127
+    assert "command not found" in result.stderr
