@@ -62,6 +62,7 @@ class SceneObject:
     physical: PhysicalMaterial
     appearance: Appearance
     surface: SurfaceTexture
+    repairs: tuple[str, ...] = ()  # what was repaired in an external mesh to make it watertight
 
     @property
     def bounding_radius_m(self) -> float:

@@ -1,0 +1,21 @@
+"""Build the scene node's messages from a SceneObject: ObjectInfo (no material) and MaterialLabel."""
+
+from __future__ import annotations
+
+from std_msgs.msg import Header
+
+from vamat_msgs.msg import MaterialLabel, ObjectInfo
+from vamat_sensors import conversions
+from vamat_sensors.core.scene_object import SceneObject
+
+
+def object_info_msg(scene_object: SceneObject, header: Header) -> ObjectInfo:
+    """Describe an object as every node may see it: identity and mesh, never its material."""
+    return ObjectInfo(header=header, object_id=scene_object.object_id, name=scene_object.name,
+                      category=scene_object.category, mesh=conversions.mesh_to_msg(scene_object.mesh),
+                      bounding_radius_m=scene_object.bounding_radius_m)
+
+
+def material_label_msg(scene_object: SceneObject, header: Header) -> MaterialLabel:
+    """Return the ground-truth label of an object (only for scene/ground_truth)."""
+    return MaterialLabel(header=header, object_id=scene_object.object_id, material=scene_object.material)
