@@ -1,0 +1,12 @@
+# The recorder: every topic of the graph and every service event, into <output_dir>/<run_id>/.
+recorder:
+  ros__parameters:
+    output_dir: bags            # one folder per run below this (relative to the working directory)
+    run_id: ""                  # empty: the start time, YYYYmmdd-HHMMSS; an existing run is never overwritten
+    # exclude_topics: ["^/parameter_events$"]   # regular expressions of topics not to record (default: none)
+    include_hidden: false       # also hidden topics (a name part starting with '_'); service events always
+    discovery_period_s: 0.5     # how often new topics are looked for, s
+    queue_depth: 1000           # keep-last depth of each subscription, messages
+    chunk_size: 262144          # MCAP chunk size, bytes
+    compression: zstd           # MCAP chunk compression: zstd, lz4 or none
+    flush_interval_s: 0.5       # flush to disk at least this often, s: a crash loses at most this much

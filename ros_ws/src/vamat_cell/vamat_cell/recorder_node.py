@@ -1,0 +1,186 @@
+"""The recorder: write every topic of the graph, service events included, into an MCAP bag.
+
+Topics are discovered periodically, so those that appear later are recorded too. Messages are
+taken as raw CDR (``raw=True``) and written as they are; the bag is flushed periodically and
+closed cleanly (MCAP summary, ``metadata.yaml``) on SIGINT/SIGTERM.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.exceptions import ParameterUninitializedException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from vamat_cell.core.bag_metadata import QosProfile
+from vamat_cell.core.bag_writer import BagExistsError, BagWriter, BagWriterConfig
+from vamat_cell.core.message_definitions import MessageDefinitionError
+from vamat_cell.core.topic_selection import SubscriptionQos, TopicFilter, adapted_qos
+
+#: Exit status when the run directory exists already (nothing was recorded).
+EXIT_BAG_EXISTS = 2
+
+
+@dataclass(frozen=True)
+class RecorderConfig:
+    """The recorder's parameters, validated."""
+
+    output_dir: Path
+    run_id: str
+    topics: TopicFilter
+    writer: BagWriterConfig
+    discovery_period_s: float
+    queue_depth: int
+
+    def __post_init__(self) -> None:
+        if not self.run_id or "/" in self.run_id:
+            raise ValueError(f"run_id must be a non-empty folder name, got {self.run_id!r}")
+        if self.discovery_period_s <= 0 or self.queue_depth <= 0:
+            raise ValueError("discovery_period_s and queue_depth must be positive")
+
+    @property
+    def bag_dir(self) -> Path:
+        return self.output_dir / self.run_id
+
+
+def resolve_message_class(type_name: str) -> type:
+    """Import the Python class of ``pkg/msg/T`` or ``pkg/srv/S_Event`` (no rosidl_runtime_py here)."""
+    package, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.{kind}"), name)
+
+
+def offered_profile(qos: QoSProfile) -> QosProfile:
+    """Convert a publisher's offered rclpy QoS into the bag's description of it."""
+    return QosProfile(
+        history=qos.history.name.lower(), depth=qos.depth, reliability=qos.reliability.name.lower(),
+        durability=qos.durability.name.lower(), deadline_ns=qos.deadline.nanoseconds,
+        lifespan_ns=qos.lifespan.nanoseconds, liveliness=qos.liveliness.name.lower(),
+        liveliness_lease_duration_ns=qos.liveliness_lease_duration.nanoseconds,
+        avoid_ros_namespace_conventions=qos.avoid_ros_namespace_conventions)
+
+
+def requested_profile(qos: SubscriptionQos, depth: int) -> QoSProfile:
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy[qos.reliability.upper()],
+                      durability=DurabilityPolicy[qos.durability.upper()])
+
+
+class RecorderNode(Node):
+    """Subscribe to every accepted topic as it appears and write its messages to the bag."""
+
+    def __init__(self) -> None:
+        super().__init__("recorder")
+        self.config = self._read_config()
+        self.writer = BagWriter(self.config.bag_dir, self.config.writer,
+                                custom_data={"run_id": self.config.run_id})
+        self._recorded: dict[str, object] = {}
+        self._skipped: set[str] = set()
+        self._discovery = self.create_timer(self.config.discovery_period_s, self._discover)
+        self._flusher = self.create_timer(self.config.writer.flush_interval_s, self.writer.flush)
+        self.get_logger().info(f"recording to {self.writer.path}")
+        self._discover()
+
+    def _read_config(self) -> RecorderConfig:
+        parameters = {
+            "output_dir": ("bags", "folder that holds one bag folder per run"),
+            "run_id": ("", "name of this run's bag folder; empty: the start time, YYYYmmdd-HHMMSS"),
+            "exclude_topics": (Parameter.Type.STRING_ARRAY, "regular expressions of topics not to record"),
+            "include_hidden": (False, "record hidden topics (a name part starting with '_'); "
+                                      "service events <srv>/_service_event are always recorded"),
+            "discovery_period_s": (0.5, "how often the graph is searched for new topics, s"),
+            "queue_depth": (1000, "keep-last depth of every subscription, messages"),
+            "chunk_size": (256 * 1024, "MCAP chunk size, bytes"),
+            "compression": ("zstd", "MCAP chunk compression: zstd, lz4 or none"),
+            "flush_interval_s": (0.5, "flush the bag to disk at least this often, s (what a crash can lose)"),
+        }
+        for name, (default, description) in parameters.items():
+            self.declare_parameter(name, default, ParameterDescriptor(description=description))
+        value = {name: self._parameter_value(name) for name in parameters}
+        return RecorderConfig(
+            output_dir=Path(value["output_dir"]),
+            run_id=value["run_id"] or time.strftime("%Y%m%d-%H%M%S"),
+            topics=TopicFilter(tuple(value["exclude_topics"] or ()), value["include_hidden"]),
+            writer=BagWriterConfig(value["chunk_size"], value["compression"], value["flush_interval_s"]),
+            discovery_period_s=value["discovery_period_s"],
+            queue_depth=value["queue_depth"],
+        )
+
+    def _parameter_value(self, name: str) -> object:
+        """Return a parameter's value; None for an array declared without default and not set."""
+        try:
+            return self.get_parameter(name).value
+        except ParameterUninitializedException:
+            return None
+
+    def _discover(self) -> None:
+        """Subscribe to the accepted topics that have publishers and are not recorded yet."""
+        for topic, types in self.get_topic_names_and_types():
+            known = topic in self._recorded or topic in self._skipped
+            if known or not self.config.topics.accepts(topic):
+                continue
+            if len(types) != 1:
+                self._skip(topic, f"it has several types {types}")
+                continue
+            offers = [offered_profile(info.qos_profile) for info in self.get_publishers_info_by_topic(topic)]
+            if offers:
+                self._subscribe(topic, types[0], offers)
+
+    def _subscribe(self, topic: str, type_name: str, offers: list[QosProfile]) -> None:
+        try:
+            message_class = resolve_message_class(type_name)
+            channel = self.writer.add_topic(topic, type_name, offers)
+        except (ImportError, AttributeError, ValueError, MessageDefinitionError) as error:
+            self._skip(topic, f"its type {type_name} is unavailable: {error}")
+            return
+        qos = adapted_qos(offers)
+        self._recorded[topic] = self.create_subscription(
+            message_class, topic, functools.partial(self._on_message, channel),
+            requested_profile(qos, self.config.queue_depth), raw=True)
+        self.get_logger().info(f"recording {topic} ({type_name}, {qos.reliability}, {qos.durability})")
+
+    def _skip(self, topic: str, reason: str) -> None:
+        self._skipped.add(topic)
+        self.get_logger().warning(f"not recording {topic}: {reason}")
+
+    def _on_message(self, channel: int, data: bytes, info: dict) -> None:
+        received_ns = info.get("received_timestamp") or time.time_ns()
+        self.writer.write(channel, data, received_ns, info.get("source_timestamp") or received_ns)
+
+    def destroy_node(self) -> None:
+        """Close the bag (MCAP summary and metadata.yaml) before the node goes."""
+        summary = self.writer.close()
+        self.get_logger().info(
+            f"closed {self.config.bag_dir}: {summary.message_count} messages on {len(summary.topics)} topics")
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = RecorderNode()
+        rclpy.spin(node)
+    except BagExistsError as error:
+        rclpy.logging.get_logger("recorder").error(str(error))
+        return EXIT_BAG_EXISTS
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
