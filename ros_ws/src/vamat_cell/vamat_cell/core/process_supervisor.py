@@ -1,0 +1,276 @@
+"""Run a cell's nodes as processes: output prefixed and logged, exits reported, respawns, clean stop.
+
+Each node runs in its own session (``start_new_session``), so its process group holds the
+node and every child it starts; signals go to the whole group and a node counts as stopped
+only when no live process of its group is left (checked in ``/proc``, because an orphaned
+child's zombie may never be reaped in a container whose init does not reap). Stopping
+escalates SIGINT -> SIGTERM -> SIGKILL with timeouts, so no process outlives the cell.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import enum
+import logging
+import os
+import signal
+import subprocess
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TextIO
+
+from vamat_cell.core.cell_plan import NodeLaunch
+
+logger = logging.getLogger(__name__)
+
+#: ANSI colours for the ``[name]`` prefixes on a terminal, cycled over the nodes.
+COLOURS = ("\033[36m", "\033[32m", "\033[33m", "\033[35m", "\033[34m", "\033[96m", "\033[92m", "\033[93m")
+RESET = "\033[0m"
+#: How long SIGKILL may take before a stop gives up waiting (the kernel is never slower).
+KILL_TIMEOUT_S = 5.0
+POLL_INTERVAL_S = 0.05
+
+
+class NodeStartError(RuntimeError):
+    """A node's program could not be executed (removed or made unexecutable since planning)."""
+
+
+class ExitAction(enum.Enum):
+    """What the cell does about a node that exited on its own."""
+
+    RESPAWN = "respawn"  # restart it after its delay
+    STOP_CELL = "stop cell"  # a failure: stop everything, the run fails
+    END_CELL = "end cell"  # an exit_stops_cell node finished: stop everything with its code
+
+
+@dataclass(frozen=True)
+class NodeExit:
+    """A node exited without being asked to: who, how, its last output and what happens next."""
+
+    name: str
+    returncode: int
+    last_lines: tuple[str, ...]
+    action: ExitAction
+    respawns: int = 0  # how often the node was restarted before this exit
+
+    def describe(self) -> str:
+        """Return the multi-line report the launcher prints: who, how, what next, its last output."""
+        how = describe_returncode(self.returncode)
+        if self.action is ExitAction.END_CELL:
+            head = f"node '{self.name}' finished with {how}: stopping the cell"
+            if self.returncode == 0:
+                return head
+        elif self.action is ExitAction.RESPAWN:
+            head = f"node '{self.name}' exited unexpectedly with {how}: respawning it"
+        else:
+            gave_up = f" after {self.respawns} respawns" if self.respawns else ""
+            head = f"node '{self.name}' exited unexpectedly with {how}{gave_up}: stopping the cell"
+        tail = "".join(f"\n    | {line}" for line in self.last_lines) or "\n    (no output)"
+        return f"{head}; its last output:{tail}"
+
+
+def describe_returncode(returncode: int) -> str:
+    if returncode < 0:
+        try:
+            return f"signal {signal.Signals(-returncode).name}"
+        except ValueError:
+            return f"signal {-returncode}"
+    return f"exit code {returncode}"
+
+
+class ConsoleSink:
+    """Write node output lines to one stream, ``[name]``-prefixed, one whole line at a time."""
+
+    def __init__(self, stream: TextIO, colour: bool = False) -> None:
+        self._stream: TextIO | None = stream
+        self._colour = colour
+        self._lock = threading.Lock()
+        self._colours: dict[str, str] = {}
+
+    def write(self, name: str, line: str) -> None:
+        prefix = f"[{name}]"
+        if self._colour:
+            colour = self._colours.setdefault(name, COLOURS[len(self._colours) % len(COLOURS)])
+            prefix = f"{colour}{prefix}{RESET}"
+        with self._lock:
+            if self._stream is None:
+                return
+            try:
+                self._stream.write(f"{prefix} {line}\n")
+                self._stream.flush()
+            except (OSError, ValueError):  # the console went away: keep draining into the logs
+                self._stream = None
+
+
+def group_members(pgid: int) -> list[int]:
+    """Return the pids of the live (not zombie) processes in process group ``pgid``."""
+    members = []
+    for entry in os.scandir("/proc"):
+        if not entry.name.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry.name}/stat", "rb") as stat:
+                fields = stat.read().rsplit(b")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        state, group = fields[0], int(fields[2])
+        if group == pgid and state != b"Z":
+            members.append(int(entry.name))
+    return members
+
+
+class NodeProcess:
+    """One node's process group; its output goes to its log file, the console and a tail buffer."""
+
+    def __init__(self, launch: NodeLaunch, env: Mapping[str, str], log_path: Path, sink: ConsoleSink,
+                 tail_lines: int = 20) -> None:
+        self.launch = launch
+        self._env = dict(env)
+        self._log_path = log_path
+        self._sink = sink
+        self._tail: deque[str] = deque(maxlen=tail_lines)
+        self._process: subprocess.Popen[bytes] | None = None
+        self._pump: threading.Thread | None = None
+        self.starts = 0
+
+    @property
+    def pid(self) -> int:
+        assert self._process is not None, "not started"
+        return self._process.pid
+
+    def start(self) -> None:
+        """Start (or restart) the node; its log file is appended to, with a marker line."""
+        self._tail.clear()
+        self._log_path.parent.mkdir(parents=True, exist_ok=True)
+        log_file = self._log_path.open("a", buffering=1, errors="replace")
+        log_file.write(f"--- start {self.starts + 1}: {' '.join(self.launch.command)}\n")
+        try:
+            self._process = subprocess.Popen(self.launch.command, stdin=subprocess.DEVNULL,
+                                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=self._env,
+                                             start_new_session=True)
+        except OSError as error:
+            log_file.close()
+            raise NodeStartError(f"cannot start node '{self.launch.name}': {error}") from None
+        self.starts += 1
+        self._pump = threading.Thread(target=self._pump_output, args=(self._process, log_file),
+                                      name=f"output-{self.launch.name}", daemon=True)
+        self._pump.start()
+        logger.info("started %s (pid %d)", self.launch.name, self._process.pid)
+
+    def _pump_output(self, process: subprocess.Popen[bytes], log_file: TextIO) -> None:
+        assert process.stdout is not None
+        with log_file, process.stdout:
+            for raw in iter(process.stdout.readline, b""):
+                line = raw.decode(errors="replace").rstrip("\r\n")
+                log_file.write(line + "\n")
+                self._tail.append(line)
+                self._sink.write(self.launch.name, line)
+
+    def poll(self) -> int | None:
+        """Return the exit code once the node's main process has exited (reaping it), else None."""
+        return None if self._process is None else self._process.poll()
+
+    def last_lines(self, wait_s: float = 1.0) -> tuple[str, ...]:
+        """Return the last output lines, first letting the output thread drain the pipe."""
+        if self._pump is not None:
+            self._pump.join(timeout=wait_s)
+        return tuple(self._tail)
+
+    def alive(self) -> bool:
+        """Tell whether any live process of the node's group remains (the node or a child)."""
+        if self._process is None:
+            return False
+        self.poll()
+        return bool(group_members(self._process.pid))
+
+    def signal(self, sig: signal.Signals) -> None:
+        """Send ``sig`` to the node's whole process group."""
+        if self._process is not None:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(self._process.pid, sig)
+
+
+class ProcessSupervisor:
+    """Start a cell's nodes, watch them, respawn or report the ones that exit, stop them all."""
+
+    def __init__(self, env: Mapping[str, str], log_dir: Path, sink: ConsoleSink, tail_lines: int = 20,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self._env = env
+        self._log_dir = log_dir
+        self._sink = sink
+        self._tail_lines = tail_lines
+        self._clock = clock
+        self._nodes: dict[str, NodeProcess] = {}
+        self._running: set[str] = set()
+        self._respawn_due: dict[str, float] = {}
+
+    def start(self, launch: NodeLaunch) -> NodeProcess:
+        log_path = self._log_dir / f"{launch.name}.log"
+        node = NodeProcess(launch, self._env, log_path, self._sink, self._tail_lines)
+        node.start()
+        self._nodes[launch.name] = node
+        self._running.add(launch.name)
+        return node
+
+    def pids(self) -> dict[str, int]:
+        """Return the current pid of every started node."""
+        return {name: node.pid for name, node in self._nodes.items()}
+
+    def poll(self) -> list[NodeExit]:
+        """Reap the nodes that exited since the last call, decide what happens, start due respawns."""
+        exits = []
+        for name in sorted(self._running):
+            node = self._nodes[name]
+            returncode = node.poll()
+            if returncode is None:
+                continue
+            self._running.discard(name)
+            launch = node.launch
+            if launch.exit_stops_cell:
+                action = ExitAction.END_CELL
+            elif launch.respawn and node.starts <= launch.max_respawns:
+                action = ExitAction.RESPAWN
+                self._respawn_due[name] = self._clock() + launch.respawn_delay_s
+            else:
+                action = ExitAction.STOP_CELL
+            exits.append(NodeExit(name, returncode, node.last_lines(), action, node.starts - 1))
+        for name, due in list(self._respawn_due.items()):
+            if self._clock() >= due:
+                del self._respawn_due[name]
+                node = self._nodes[name]
+                node.signal(signal.SIGKILL)  # children the crashed node left behind
+                logger.info("respawning %s (restart %d of at most %d)", name, node.starts,
+                            node.launch.max_respawns)
+                node.start()
+                self._running.add(name)
+        return exits
+
+    def stop(self, sigint_timeout_s: float, sigterm_timeout_s: float) -> dict[str, int | None]:
+        """Stop every node: SIGINT, SIGTERM, then SIGKILL to the groups still alive; return exit codes."""
+        self._respawn_due.clear()
+        steps = ((signal.SIGINT, sigint_timeout_s), (signal.SIGTERM, sigterm_timeout_s),
+                 (signal.SIGKILL, KILL_TIMEOUT_S))
+        for index, (sig, timeout_s) in enumerate(steps):
+            alive = [node for node in self._nodes.values() if node.alive()]
+            if not alive:
+                break
+            names = ", ".join(node.launch.name for node in alive)
+            if index == 0:
+                logger.info("stopping %s (SIGINT)", names)
+            else:
+                previous = steps[index - 1][0].name
+                logger.warning("%s still running after %s: sending %s", names, previous, sig.name)
+            for node in alive:
+                node.signal(sig)
+            deadline = self._clock() + timeout_s
+            while any(node.alive() for node in alive) and self._clock() < deadline:
+                time.sleep(POLL_INTERVAL_S)
+        leftovers = [node.launch.name for node in self._nodes.values() if node.alive()]
+        if leftovers:
+            logger.error("processes of %s survived SIGKILL (uninterruptible?)", ", ".join(leftovers))
+        self._running.clear()
+        return {name: node.poll() for name, node in self._nodes.items()}

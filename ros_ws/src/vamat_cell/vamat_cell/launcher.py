@@ -1,0 +1,221 @@
+"""Run a vamat cell: check its config, start every node as its own process, wait, supervise, stop.
+
+``launch(options)`` is what ``scripts/run_cell.py`` calls. Bad input (``CellConfigError``)
+surfaces before anything starts; then the launcher claims a private ROS domain, starts the
+nodes, waits with a small rclpy node until every awaited service and topic exists, and
+supervises the nodes until Ctrl-C/SIGTERM, a failure, or the exit of the node that ends the run
+(``exit_stops_cell``, the orchestrator). The only rclpy code of the launcher is in this module.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import signal
+import sys
+import threading
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from vamat_cell.core.cell_config import CellConfigError, apply_settings, load_cell_config, select_nodes
+from vamat_cell.core.cell_plan import CellPlan, plan_cell
+from vamat_cell.core.domain import claim_domain, isolated_environment
+from vamat_cell.core.process_supervisor import (
+    ConsoleSink,
+    ExitAction,
+    NodeExit,
+    NodeStartError,
+    ProcessSupervisor,
+)
+
+logger = logging.getLogger("vamat_cell.launcher")
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_BAD_INPUT = 2
+POLL_INTERVAL_S = 0.1
+
+
+@dataclass(frozen=True)
+class LaunchOptions:
+    """What the user asked for on the command line."""
+
+    config_path: Path  # the cell config
+    only: tuple[str, ...] = ()  # start just these nodes (all when empty)
+    serve: bool = False  # leave out the nodes marked serve: false (no episodes)
+    domain_id: int | None = None  # None: claim a free private domain
+    run_id: str | None = None  # None: a time stamp
+    settings: tuple[str, ...] = ()  # node.param=value overrides
+
+
+def default_config_path() -> Path:
+    """Return vamat_cell's installed default cell config."""
+    from ament_index_python.packages import get_package_share_directory
+
+    return Path(get_package_share_directory("vamat_cell")) / "config" / "cell.yaml"
+
+
+def prepare(options: LaunchOptions) -> CellPlan:
+    """Load, narrow, override and resolve the cell config; raise CellConfigError on bad input."""
+    config = load_cell_config(options.config_path)
+    config = select_nodes(apply_settings(config, options.settings), options.only, options.serve)
+    return plan_cell(config, options.run_id, options.config_path.parent)
+
+
+def launch(options: LaunchOptions) -> int:
+    """Run the cell until it ends or is stopped; return the process exit code."""
+    plan = prepare(options)
+    stop = threading.Event()
+    with stop_on_signals(stop), claim_domain(options.domain_id) as claim:
+        return run(plan, claim.domain_id, stop, serve=options.serve)
+
+
+def run(plan: CellPlan, domain_id: int, stop: threading.Event, serve: bool = False) -> int:
+    """Start the plan's nodes in ``domain_id``, wait until they are up, supervise until ``stop``."""
+    logs = plan.run_path / "logs"
+    logs.mkdir(parents=True)
+    handler = logging.FileHandler(logs / "launcher.log")
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
+    logging.getLogger("vamat_cell").addHandler(handler)
+    (plan.run_path / "cell.yaml").write_text(yaml.safe_dump({**plan.as_dict(), "domain_id": domain_id},
+                                                             sort_keys=False))
+    env = isolated_environment(domain_id)
+    env.update(ROS_LOG_DIR=str(logs / "ros"), RCUTILS_COLORIZED_OUTPUT="0")
+    supervisor = ProcessSupervisor(env, logs, ConsoleSink(sys.stdout, colour=sys.stdout.isatty()))
+    logger.info("run %s in ROS domain %d; logs in %s", plan.run_id, domain_id, logs)
+    code: int | None = None
+    try:
+        for node in plan.nodes:
+            if not node.external:
+                supervisor.start(node)
+        code = wait_until_up(plan, supervisor, domain_id, stop)
+        if code is None:
+            what = "serving until Ctrl-C (no episodes)" if serve else "running until its work ends or Ctrl-C"
+            logger.info("cell up: %d nodes in ROS domain %d, %s", len(plan.nodes), domain_id, what)
+            code = supervise(supervisor, stop)
+    except NodeStartError as error:
+        logger.error("%s", error)
+        code = EXIT_FAILED
+    finally:
+        supervisor.stop(plan.sigint_timeout_s, plan.sigterm_timeout_s)
+        logger.info("cell stopped (exit code %d)", code if code is not None else EXIT_FAILED)
+        logging.getLogger("vamat_cell").removeHandler(handler)
+        handler.close()
+    return code if code is not None else EXIT_FAILED
+
+
+def supervise(supervisor: ProcessSupervisor, stop: threading.Event) -> int:
+    """Watch the nodes until ``stop`` is set (exit 0) or an exit ends the cell."""
+    while not stop.is_set():
+        for node_exit in supervisor.poll():
+            code = handle_exit(node_exit)
+            if code is not None:
+                return code
+        stop.wait(POLL_INTERVAL_S)
+    logger.info("stop requested")
+    return EXIT_OK
+
+
+def handle_exit(node_exit: NodeExit) -> int | None:
+    """Report a node's exit; return the cell's exit code when it ends the cell, else None."""
+    if node_exit.action is ExitAction.END_CELL:
+        (logger.info if node_exit.returncode == 0 else logger.warning)("%s", node_exit.describe())
+        return node_exit.returncode if node_exit.returncode >= 0 else 128 - node_exit.returncode
+    if node_exit.action is ExitAction.RESPAWN:
+        logger.warning("%s", node_exit.describe())
+        return None
+    logger.error("%s", node_exit.describe())
+    return EXIT_FAILED
+
+
+def wait_until_up(plan: CellPlan, supervisor: ProcessSupervisor, domain_id: int,
+                  stop: threading.Event) -> int | None:
+    """Wait for every awaited service and topic; return None when up, else the cell's exit code."""
+    owners = {node.name: f"node '{node.name}'" + (" (external)" if node.external else "")
+              for node in plan.nodes}
+    awaited = [(f"service {name}", owners[node.name]) for node in plan.nodes for name in node.services]
+    awaited += [(f"topic {name}", owners[node.name]) for node in plan.nodes for name in node.topics]
+    if not awaited:
+        return None
+    exited: list[str] = []
+    deadline = time.monotonic() + plan.startup_timeout_s
+    with graph_probe(domain_id) as probe:
+        while True:
+            missing = [(what, owner) for what, owner in awaited if not probe.has(what)]
+            if not missing:
+                return None
+            for node_exit in supervisor.poll():
+                exited.append(node_exit.name)
+                code = handle_exit(node_exit)
+                if code is not None:
+                    logger.error("the cell did not come up: node '%s' exited while starting", node_exit.name)
+                    return code
+            if stop.is_set():
+                logger.info("stop requested while starting")
+                return EXIT_OK
+            if time.monotonic() > deadline:
+                names = "; ".join(f"{what} (of {owner})" for what, owner in missing)
+                died = f"; nodes that exited meanwhile: {', '.join(sorted(set(exited)))}" if exited else ""
+                logger.error("the cell did not come up within %.0f s: missing %s%s",
+                             plan.startup_timeout_s, names, died)
+                return EXIT_FAILED
+            stop.wait(POLL_INTERVAL_S)
+
+
+class GraphProbe:
+    """A launcher-side rclpy node that answers whether a service or topic exists in the graph."""
+
+    def __init__(self, domain_id: int) -> None:
+        import rclpy
+        from rclpy.signals import SignalHandlerOptions
+
+        self._rclpy = rclpy
+        self._context = rclpy.Context()
+        # The launcher handles SIGINT/SIGTERM itself: rclpy must not take them over.
+        rclpy.init(context=self._context, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
+        self._node = rclpy.create_node("vamat_launcher", context=self._context,
+                                       start_parameter_services=False)
+
+    def has(self, what: str) -> bool:
+        """Tell whether ``"service /name"`` has a server, or ``"topic /name"`` a publisher."""
+        kind, name = what.split(" ", 1)
+        if kind == "service":
+            return any(found == name for found, _ in self._node.get_service_names_and_types())
+        return self._node.count_publishers(name) > 0
+
+    def close(self) -> None:
+        self._node.destroy_node()
+        self._rclpy.try_shutdown(context=self._context)
+
+
+@contextlib.contextmanager
+def graph_probe(domain_id: int) -> Iterator[GraphProbe]:
+    probe = GraphProbe(domain_id)
+    try:
+        yield probe
+    finally:
+        probe.close()
+
+
+@contextlib.contextmanager
+def stop_on_signals(stop: threading.Event) -> Iterator[None]:
+    """Turn SIGINT and SIGTERM into ``stop`` for the duration (a second signal changes nothing)."""
+    def request_stop(signum: int, _frame: object) -> None:
+        if not stop.is_set():
+            logger.info("%s received: stopping the cell", signal.Signals(signum).name)
+        stop.set()
+
+    previous = {sig: signal.signal(sig, request_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+__all__ = ["EXIT_BAD_INPUT", "EXIT_FAILED", "EXIT_OK", "CellConfigError", "LaunchOptions",
+           "default_config_path", "launch", "prepare", "run"]
