@@ -1,0 +1,19 @@
+orchestrator:
+  ros__parameters:
+    # Objects to explore (ids of the scene's object set); empty: every object of the set.
+    object_ids: [""]
+    # Sampling strategies, each object is explored once per strategy: attention, random.
+    strategies: [attention, random]
+    # Samples per object, as in the study: attention takes the top 4 viewpoints and points,
+    # random 6 of each (252 and 378 samples per modality over 63 objects).
+    attention_views: 4
+    attention_points: 4
+    random_views: 6
+    random_points: 6
+    run_seed: 0               # seeds every plan, capture and probe of the run
+    touch_force_n: 10.0       # tactile pressing force, N
+    strike_force_n: 5.0       # impact force of the striker, N
+    service_timeout_s: 60.0   # per service call
+    max_attempts: 3           # calls per service before the episode is aborted
+    wait_for_decision: true   # false when collecting training data without classifiers
+    decision_timeout_s: 60.0

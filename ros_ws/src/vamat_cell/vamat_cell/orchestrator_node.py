@@ -1,0 +1,240 @@
+"""The orchestrator: runs the cell's episodes through the sensing services and publishes samples.
+
+An episode loads an object, asks the attention node for a plan (attention or random), captures
+views at the planned viewpoints, probes touch and strikes audio at the planned points, publishes
+every result as a ``Sample``, and waits for the fused decision. The episode loop runs in its
+own thread and calls services asynchronously, while a multi-threaded executor serves the
+responses; a failed call is retried a bounded number of times, then the episode is aborted with
+the reason and the run goes on with the next one.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import rclpy
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from vamat_cell import conversions
+from vamat_cell.core.episodes import EpisodeSpec, SampleCounts, plan_episodes
+from vamat_msgs.msg import EpisodeEvent, MaterialDecision, Sample
+from vamat_msgs.srv import CaptureView, ImpactProbe, ListObjects, LoadObject, PlanSampling, TactileProbe
+
+MODALITIES = (Sample.MODALITY_VISION, Sample.MODALITY_TOUCH, Sample.MODALITY_AUDIO)
+
+
+class EpisodeAbortedError(RuntimeError):
+    """A service kept failing; the message says which and why."""
+
+
+@dataclass(frozen=True)
+class OrchestratorConfig:
+    object_ids: tuple[str, ...]
+    strategies: tuple[str, ...]
+    counts: dict[str, SampleCounts]
+    run_seed: int
+    touch_force_n: float
+    strike_force_n: float
+    service_timeout_s: float
+    max_attempts: int
+    wait_for_decision: bool
+    decision_timeout_s: float
+
+    def validate(self) -> None:
+        if self.max_attempts < 1:
+            raise ValueError("max_attempts must be >= 1")
+        if min(self.touch_force_n, self.strike_force_n, self.service_timeout_s) <= 0:
+            raise ValueError("forces and timeouts must be positive")
+
+
+class OrchestratorNode(Node):
+    """Runs every planned episode once, then reports and (optionally) shuts the node down."""
+
+    def __init__(self) -> None:
+        super().__init__("orchestrator")
+        self.config = self._read_config()
+        group = ReentrantCallbackGroup()
+        self._clients = {
+            srv: self.create_client(srv_type, srv, callback_group=group)
+            for srv, srv_type in [("scene/list_objects", ListObjects), ("scene/load_object", LoadObject),
+                                  ("attention/plan", PlanSampling), ("camera/capture", CaptureView),
+                                  ("tactile/probe", TactileProbe), ("impact_audio/probe", ImpactProbe)]
+        }
+        self._episode_pub = self.create_publisher(EpisodeEvent, "cell/episode", 100)
+        self._sample_pubs = {m: self.create_publisher(Sample, f"cell/samples/{m}", 50) for m in MODALITIES}
+        self._decisions: dict[str, MaterialDecision] = {}
+        self._decision_arrived = threading.Condition()
+        self.create_subscription(MaterialDecision, "fusion/decision", self._on_decision, 50,
+                                 callback_group=group)
+        self.summary: list[tuple[EpisodeSpec, str]] = []
+
+    def _read_config(self) -> OrchestratorConfig:
+        declared = {
+            "object_ids": Parameter.Type.STRING_ARRAY, "strategies": Parameter.Type.STRING_ARRAY,
+        }
+        defaults: dict[str, Any] = {
+            "attention_views": 4, "attention_points": 4, "random_views": 6, "random_points": 6,
+            "run_seed": 0, "touch_force_n": 10.0, "strike_force_n": 5.0, "service_timeout_s": 60.0,
+            "max_attempts": 3, "wait_for_decision": True, "decision_timeout_s": 60.0,
+        }
+        for name, kind in declared.items():
+            self.declare_parameter(name, kind)
+        for name, default in defaults.items():
+            self.declare_parameter(name, default)
+        value = {name: self.get_parameter(name).value for name in [*declared, *defaults]}
+        config = OrchestratorConfig(
+            object_ids=tuple(value["object_ids"] or ()),
+            strategies=tuple(value["strategies"] or ("attention", "random")),
+            counts={"attention": SampleCounts(value["attention_views"], value["attention_points"]),
+                    "random": SampleCounts(value["random_views"], value["random_points"])},
+            run_seed=value["run_seed"], touch_force_n=value["touch_force_n"],
+            strike_force_n=value["strike_force_n"], service_timeout_s=value["service_timeout_s"],
+            max_attempts=value["max_attempts"], wait_for_decision=value["wait_for_decision"],
+            decision_timeout_s=value["decision_timeout_s"],
+        )
+        config.validate()
+        return config
+
+    def run(self) -> int:
+        """Run every episode; return the process exit code (0 unless nothing could run)."""
+        try:
+            objects = self._call("scene/list_objects", ListObjects.Request())
+        except EpisodeAbortedError as error:
+            self.get_logger().error(f"cannot list the objects: {error}")
+            return 1
+        object_ids = list(self.config.object_ids) or list(objects.object_ids)
+        missing = sorted(set(object_ids) - set(objects.object_ids))
+        if missing:
+            self.get_logger().error(f"objects not in the scene's set: {missing}")
+            return 2
+        episodes = plan_episodes(object_ids, list(self.config.strategies), self.config.counts,
+                                 self.config.run_seed)
+        for number, spec in enumerate(episodes, start=1):
+            self.get_logger().info(f"episode {number}/{len(episodes)}: {spec.episode_id}")
+            self.summary.append((spec, self._run_episode(spec)))
+        aborted = sum(1 for _, outcome in self.summary if outcome.startswith("aborted"))
+        self.get_logger().info(f"run finished: {len(episodes) - aborted} episodes ended, {aborted} aborted")
+        return 0
+
+    def _run_episode(self, spec: EpisodeSpec) -> str:
+        counts = dict.fromkeys(MODALITIES, 0)
+        self._publish_event(spec, EpisodeEvent.START, counts, "")
+        try:
+            self._call("scene/load_object", LoadObject.Request(object_id=spec.object_id))
+            plan = self._call("attention/plan", PlanSampling.Request(
+                episode_id=spec.episode_id, strategy=spec.strategy, n_views=spec.counts.n_views,
+                n_points=spec.counts.n_points, seed=spec.seed))
+            self._sense(spec, plan, counts)
+        except EpisodeAbortedError as error:
+            self.get_logger().warning(f"{spec.episode_id} aborted: {error}")
+            self._publish_event(spec, EpisodeEvent.ABORT, counts, str(error))
+            return f"aborted: {error}"
+        self._publish_event(spec, EpisodeEvent.END, counts, "")
+        if not self.config.wait_for_decision:
+            return "ended"
+        decision = self._wait_for_decision(spec.episode_id)
+        return f"decided {decision.predicted}" if decision else "ended without a decision"
+
+    def _sense(self, spec: EpisodeSpec, plan: PlanSampling.Response, counts: dict[str, int]) -> None:
+        for index, pose in enumerate(plan.viewpoints.poses):
+            seed = spec.sample_seed(Sample.MODALITY_VISION, index)
+            view = self._call("camera/capture", CaptureView.Request(camera_pose=pose, seed=seed))
+            sample = conversions.vision_sample(spec, index, view.pose.pose, view.color, self._now())
+            self._publish_sample(sample)
+            counts[Sample.MODALITY_VISION] += 1
+        points = plan.interest_points
+        for index, (point, normal) in enumerate(zip(points.points, points.normals, strict=True)):
+            inward = conversions.inward(normal)
+            touch = self._call("tactile/probe", TactileProbe.Request(
+                point=point, direction=inward, force_n=self.config.touch_force_n,
+                seed=spec.sample_seed(Sample.MODALITY_TOUCH, index)))
+            self._publish_sample(conversions.probe_sample(
+                spec, index, Sample.MODALITY_TOUCH, point, inward, self.config.touch_force_n, self._now(),
+                image=touch.image))
+            counts[Sample.MODALITY_TOUCH] += 1
+            strike = self._call("impact_audio/probe", ImpactProbe.Request(
+                point=point, direction=inward, force_n=self.config.strike_force_n,
+                seed=spec.sample_seed(Sample.MODALITY_AUDIO, index)))
+            self._publish_sample(conversions.probe_sample(
+                spec, index, Sample.MODALITY_AUDIO, point, inward, self.config.strike_force_n, self._now(),
+                audio=strike.audio))
+            counts[Sample.MODALITY_AUDIO] += 1
+
+    def _call(self, service: str, request: Any) -> Any:
+        """Call a service until it answers success, at most max_attempts times."""
+        client = self._clients[service]
+        reason = ""
+        for attempt in range(1, self.config.max_attempts + 1):
+            if not client.wait_for_service(timeout_sec=self.config.service_timeout_s):
+                reason = f"{service} is not available"
+            else:
+                future = client.call_async(request)
+                if not wait_for_future(future, self.config.service_timeout_s):
+                    client.remove_pending_request(future)
+                    reason = f"{service} did not answer within {self.config.service_timeout_s} s"
+                elif future.result() is None:
+                    reason = f"{service} call failed: {future.exception()}"
+                elif not getattr(future.result(), "success", True):
+                    reason = f"{service}: {future.result().message}"
+                else:
+                    return future.result()
+            self.get_logger().warning(f"attempt {attempt}/{self.config.max_attempts}: {reason}")
+        raise EpisodeAbortedError(reason)
+
+    def _wait_for_decision(self, episode_id: str) -> MaterialDecision | None:
+        deadline = time.monotonic() + self.config.decision_timeout_s
+        with self._decision_arrived:
+            while episode_id not in self._decisions:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0 or not self._decision_arrived.wait(remaining):
+                    self.get_logger().warning(f"no decision for {episode_id} within "
+                                              f"{self.config.decision_timeout_s} s")
+                    return None
+            return self._decisions[episode_id]
+
+    def _on_decision(self, msg: MaterialDecision) -> None:
+        with self._decision_arrived:
+            self._decisions[msg.episode_id] = msg
+            self._decision_arrived.notify_all()
+
+    def _publish_sample(self, sample: Sample) -> None:
+        self._sample_pubs[sample.modality].publish(sample)
+
+    def _publish_event(self, spec: EpisodeSpec, event: int, counts: dict[str, int], message: str) -> None:
+        self._episode_pub.publish(conversions.episode_event(spec, event, counts, message, self._now()))
+
+    def _now(self) -> Any:
+        return self.get_clock().now().to_msg()
+
+
+def wait_for_future(future: Any, timeout_s: float) -> bool:
+    """Block this (non-executor) thread until the future is done; False on time-out."""
+    done = threading.Event()
+    future.add_done_callback(lambda _: done.set())
+    return done.wait(timeout_s)
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    exit_code = 0
+    try:
+        node = OrchestratorNode()
+        executor = MultiThreadedExecutor()
+        executor.add_node(node)
+        spinner = threading.Thread(target=executor.spin, daemon=True)
+        spinner.start()
+        exit_code = node.run()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        exit_code = 130
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    raise SystemExit(exit_code)
