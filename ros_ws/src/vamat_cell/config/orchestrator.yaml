@@ -1,6 +1,6 @@
 orchestrator:
   ros__parameters:
-    # Objects to explore (ids of the scene's object set); empty: every object of the set.
+    # Objects to explore (ids of the scene's object set); [""] (ROS has no typed empty list): every object.
     object_ids: [""]
     # Sampling strategies, each object is explored once per strategy: attention, random.
     strategies: [attention, random]

@@ -89,7 +89,7 @@ class OrchestratorNode(Node):
             self.declare_parameter(name, default)
         value = {name: self.get_parameter(name).value for name in [*declared, *defaults]}
         config = OrchestratorConfig(
-            object_ids=tuple(value["object_ids"] or ()),
+            object_ids=tuple(object_id for object_id in value["object_ids"] or () if object_id),
             strategies=tuple(value["strategies"] or ("attention", "random")),
             counts={"attention": SampleCounts(value["attention_views"], value["attention_points"]),
                     "random": SampleCounts(value["random_views"], value["random_points"])},
