@@ -1,0 +1,152 @@
+#!/usr/bin/env python3
+"""Write a contact sheet of an object set: every object from a few views, labelled.
+
+    python3 scripts/gallery.py                                  # study63, 3 views each
+    python3 scripts/gallery.py --object-set my_set.yaml --views 4 --output runs/my_gallery
+
+Each object is rendered by the camera's own renderer (PyBullet TinyRenderer), framed so its
+bounding sphere fills the view, lit from a seeded random direction, and labelled with its id,
+category and material: a quick look at whether the simulated world looks right.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import bootstrap
+
+if TYPE_CHECKING:  # the environment (numpy, vamat) exists only after bootstrap.enter()
+    import numpy as np
+    from tqdm import tqdm
+
+    from vamat_sensors.core.renderer import Renderer
+    from vamat_sensors.core.scene_object import SceneObject
+
+#: Rows of label text under each object's views, and their height in pixels.
+LABEL_HEIGHT_PX = 34
+#: Elevations of the successive views above the object's equator, degrees.
+ELEVATIONS_DEG = (30.0, 12.0, 60.0, -20.0)
+
+
+def get_args_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--object-set", default="study63",
+                        help="object set name or manifest path (default: %(default)s)")
+    parser.add_argument("--views", type=int, default=3, help="views per object (default: %(default)s)")
+    parser.add_argument("--view-size", type=int, default=160,
+                        help="side of each rendered view, pixels (default: %(default)s)")
+    parser.add_argument("--columns", type=int, default=4,
+                        help="objects per row of the sheet (default: %(default)s)")
+    parser.add_argument("--vertical-fov-deg", type=float, default=45.0,
+                        help="camera vertical field of view, degrees (default: %(default)s)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the lighting (default: %(default)s)")
+    parser.add_argument("--output", type=Path, default=None,
+                        help="run folder for gallery.png and config.json "
+                             "(default: runs/gallery/<object set>-<time>)")
+    return parser
+
+
+def gallery_poses(bounding_radius_m: float, views: int, vertical_fov_deg: float) -> list[np.ndarray]:
+    """Return ``views`` optical-frame poses around the object, each framing its bounding sphere."""
+    import numpy as np
+
+    from vamat_sensors.core.camera_model import look_at
+
+    distance = 1.1 * bounding_radius_m / math.sin(math.radians(vertical_fov_deg) / 2.0)
+    poses = []
+    for index in range(views):
+        azimuth = math.radians(30.0 + 360.0 * index / views)
+        elevation = math.radians(ELEVATIONS_DEG[index % len(ELEVATIONS_DEG)])
+        eye = distance * np.array([math.cos(elevation) * math.cos(azimuth),
+                                   math.cos(elevation) * math.sin(azimuth), math.sin(elevation)])
+        poses.append(look_at(eye))
+    return poses
+
+
+def label(lines: list[str], width: int) -> np.ndarray:
+    """Return a white strip of ``width`` pixels with the text lines written on it (RGB)."""
+    import cv2
+    import numpy as np
+
+    strip = np.full((LABEL_HEIGHT_PX, width, 3), 255, np.uint8)
+    for row, text in enumerate(lines):
+        cv2.putText(strip, text, (4, 13 + 15 * row), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1,
+                    cv2.LINE_AA)
+    return strip
+
+
+def object_cell(obj: SceneObject, renderer: Renderer, views: int, seed: int,
+                vertical_fov_deg: float) -> np.ndarray:
+    """Render one object's views side by side above its label.
+
+    Lighting seeds derive from the sheet's seed and the object id, so an object looks the same
+    whichever set or position it is shown in.
+    """
+    import numpy as np
+
+    seeds = np.random.SeedSequence([seed, *obj.object_id.encode()]).generate_state(views)
+    poses = gallery_poses(obj.bounding_radius_m, views, vertical_fov_deg)
+    images = [renderer.render(obj, pose, int(view_seed)).color_rgb
+              for pose, view_seed in zip(poses, seeds, strict=True)]
+    row = np.hstack(images)
+    text = [obj.object_id, f"{obj.category} / {obj.material}"]
+    return np.vstack([row, label(text, row.shape[1])])
+
+
+def contact_sheet(objects: list[SceneObject], renderer: Renderer, views: int, columns: int, seed: int,
+                  vertical_fov_deg: float, progress: tqdm | None = None) -> np.ndarray:
+    """Return the RGB contact sheet of ``objects``, ``columns`` objects per row."""
+    import numpy as np
+
+    cells = []
+    for obj in objects:
+        cells.append(object_cell(obj, renderer, views, seed, vertical_fov_deg))
+        if progress is not None:
+            progress.update(1)
+    blank = np.full_like(cells[0], 255)
+    cells += [blank] * (-len(cells) % columns)
+    rows = [np.hstack(cells[start:start + columns]) for start in range(0, len(cells), columns)]
+    sheet = np.vstack(rows)
+    sheet[::cells[0].shape[0], :] = 200  # thin grey rules between rows and objects
+    sheet[:, ::cells[0].shape[1]] = 200
+    return sheet
+
+
+def main(args: argparse.Namespace) -> None:
+    import cv2
+    from tqdm import tqdm
+
+    from vamat_sensors.core.object_library import load_object_set
+    from vamat_sensors.core.renderer import Renderer, RendererConfig
+
+    if args.views < 1 or args.columns < 1 or args.view_size < 16:
+        raise SystemExit("gallery.py: --views and --columns must be >= 1, --view-size >= 16")
+    objects = load_object_set(args.object_set)
+    if not objects:
+        raise SystemExit(f"gallery.py: object set {args.object_set!r} is empty")
+    set_name = Path(str(args.object_set)).stem
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    output = args.output or bootstrap.ROOT / "runs" / "gallery" / f"{set_name}-{stamp}"
+    output.mkdir(parents=True, exist_ok=True)
+    config = RendererConfig(width=args.view_size, height=args.view_size,
+                            vertical_fov_deg=args.vertical_fov_deg)
+    with Renderer(config) as renderer, tqdm(total=len(objects), desc="gallery", unit="object") as bar:
+        sheet = contact_sheet(list(objects.values()), renderer, args.views, args.columns, args.seed,
+                              args.vertical_fov_deg, progress=bar)
+    path = output / "gallery.png"
+    if not cv2.imwrite(str(path), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR)):
+        raise SystemExit(f"gallery.py: could not write {path}")
+    settings = {key: str(value) if isinstance(value, Path) else value for key, value in vars(args).items()}
+    (output / "config.json").write_text(json.dumps(settings | {"objects": len(objects)}, indent=2) + "\n")
+    print(f"wrote {path} ({len(objects)} objects, {sheet.shape[1]}x{sheet.shape[0]} px)")
+
+
+if __name__ == "__main__":
+    bootstrap.enter()
+    main(get_args_parser().parse_args())
