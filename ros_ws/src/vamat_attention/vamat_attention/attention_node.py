@@ -1,0 +1,189 @@
+"""The attention node: plans where to look, touch and strike on the current object.
+
+``attention/plan`` captures exploration views through ``camera/capture`` from inside its own
+callback; the service and the camera client sit in separate callback groups of a multi-threaded
+executor, and the call waits on its future with a time-out, so it cannot deadlock.
+"""
+
+from __future__ import annotations
+
+import threading
+import traceback
+from dataclasses import dataclass
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_system_default
+from rclpy.service_introspection import ServiceIntrospectionState
+from sensor_msgs.msg import Image
+from std_msgs.msg import Header
+from visualization_msgs.msg import MarkerArray
+
+from vamat_attention import conversions
+from vamat_attention.core.overlay import saliency_overlay
+from vamat_attention.core.planner import (
+    AttentionPlanner,
+    Capture,
+    Plan,
+    PlannerConfig,
+    PlanningError,
+    bounding_radius,
+)
+from vamat_msgs.msg import InterestPoints, ObjectInfo, Viewpoints
+from vamat_msgs.srv import CaptureView, PlanSampling
+from vamat_sensors import conversions as sensor_conversions
+
+#: Every parameter: name -> (default, description). Defaults also live in config/attention.yaml.
+PARAMETERS: dict[str, tuple[object, str]] = {
+    "camera_service": ("camera/capture", "CaptureView service the exploration views come from"),
+    "capture_timeout_s": (10.0, "longest wait for one capture (and for the camera to appear), s"),
+    "frame_id": ("object", "frame of the published points, viewpoints and markers"),
+    "exploration_views": (6, "captures taken by the attention strategy before planning"),
+    "exploration_elevations_deg": ([25.0, -25.0], "elevations cycled over the exploration views, deg"),
+    "view_distance_factor": (3.0, "camera distance of exploration and planned views / bounding radius"),
+    "viewpoint_step_deg": (5.0, "azimuth and elevation step of the Algorithm 1 candidate grid, deg"),
+    "min_viewpoint_separation_deg": (30.0, "chosen viewpoints are at least this far apart, deg"),
+    "nms_window_px": (21, "side of the non-maximum suppression window, px"),
+    "points_per_view": (12, "salient pixels taken from each exploration view"),
+    "min_saliency_fraction": (0.05, "NMS stops below this fraction of a view's peak saliency"),
+    "mask_erosion_px": (2, "salient pixels lie at least this far inside the object's silhouette, px"),
+    "merge_distance_m": (0.004, "interest points from different views closer than this are fused, m"),
+    "projection": ("perspective", "pixel to surface rays: perspective or orthographic (the seed's reading)"),
+    "weights": ("ssim", "feature weights: ssim (structural similarity) or equal"),
+    "ssim_iterations": (3, "refinements of the SSIM reference map"),
+    "curvature_source": ("mesh", "curvature map from the object mesh (Lee et al.) or from the depth image"),
+}
+
+
+@dataclass(frozen=True)
+class AttentionNodeConfig:
+    """What the attention node is started with."""
+
+    planner: PlannerConfig
+    camera_service: str
+    capture_timeout_s: float
+    frame_id: str
+
+    def __post_init__(self) -> None:
+        if not self.camera_service or not self.frame_id or self.capture_timeout_s <= 0:
+            raise ValueError("camera_service and frame_id must be set and capture_timeout_s > 0")
+
+
+class AttentionNode(Node):
+    """Serves ``attention/plan`` and publishes every plan for visualisation and recording."""
+
+    def __init__(self) -> None:
+        super().__init__("attention")
+        for name, (default, description) in PARAMETERS.items():
+            descriptor = ParameterDescriptor(description=description, read_only=True)
+            self.declare_parameter(name, default, descriptor)
+        value = {name: self.get_parameter(name).value for name in PARAMETERS}
+        planner_fields = {k: v for k, v in value.items()
+                          if k not in ("camera_service", "capture_timeout_s", "frame_id")}
+        planner_fields["exploration_elevations_deg"] = tuple(planner_fields["exploration_elevations_deg"])
+        self.config = AttentionNodeConfig(PlannerConfig(**planner_fields), value["camera_service"],
+                                          float(value["capture_timeout_s"]), value["frame_id"])
+        self._planner = AttentionPlanner(self.config.planner)
+        self._object: tuple[str, object] | None = None  # (object_id, trimesh mesh)
+
+        io_group = ReentrantCallbackGroup()
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.create_subscription(ObjectInfo, "scene/object", self._on_object, latched,
+                                 callback_group=io_group)
+        self._camera = self.create_client(CaptureView, self.config.camera_service, callback_group=io_group)
+        self._points_pub = self.create_publisher(InterestPoints, "attention/interest_points", latched)
+        self._viewpoints_pub = self.create_publisher(Viewpoints, "attention/viewpoints", latched)
+        self._markers_pub = self.create_publisher(MarkerArray, "attention/markers", latched)
+        self._saliency_pub = self.create_publisher(Image, "attention/saliency", 10)
+        self._service = self.create_service(PlanSampling, "attention/plan", self._on_plan,
+                                            callback_group=MutuallyExclusiveCallbackGroup())
+        self._service.configure_introspection(self.get_clock(), qos_profile_system_default,
+                                              ServiceIntrospectionState.CONTENTS)
+        self.get_logger().info(f"attention ready: {self.config.planner.exploration_views} exploration views, "
+                               f"weights {self.config.planner.weights}, camera {self.config.camera_service}")
+
+    def _on_object(self, msg: ObjectInfo) -> None:
+        mesh = sensor_conversions.msg_to_mesh(msg.mesh)
+        self._object = (msg.object_id, mesh)
+        self.get_logger().info(f"current object: {msg.object_id} ({len(mesh.faces)} faces)")
+
+    def _on_plan(self, request: PlanSampling.Request,
+                 response: PlanSampling.Response) -> PlanSampling.Response:
+        try:
+            return self._plan(request, response)
+        except PlanningError as error:
+            response.success, response.message = False, str(error)
+            self.get_logger().warning(f"plan refused: {error}")
+        except Exception as error:  # a node never dies of a request
+            self.get_logger().error(f"plan failed unexpectedly:\n{traceback.format_exc()}")
+            response.success, response.message = False, f"internal error: {error!r}"
+        return response
+
+    def _plan(self, request: PlanSampling.Request,
+              response: PlanSampling.Response) -> PlanSampling.Response:
+        current = self._object
+        if current is None:
+            raise PlanningError("no object loaded (waiting for scene/object)")
+        object_id, mesh = current
+        plan = self._planner.plan(request.strategy, mesh, int(request.n_views), int(request.n_points),
+                                  int(request.seed), self._capture)
+        header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self.config.frame_id)
+        response.interest_points = conversions.interest_points_msg(plan, header, request.episode_id)
+        response.viewpoints = conversions.viewpoints_msg(plan, header, request.episode_id)
+        response.feature_names = list(plan.weights)
+        response.feature_weights = [float(w) for w in plan.weights.values()]
+        response.success = True
+        response.message = (f"{plan.strategy} plan for {object_id}: {len(plan.interest)} points, "
+                            f"{len(plan.viewpoint_poses)} viewpoints")
+        self._publish(plan, header, response, bounding_radius(mesh))
+        return response
+
+    def _capture(self, pose: np.ndarray, seed: int) -> Capture:
+        """Call camera/capture and wait for the answer without spinning (another thread does)."""
+        timeout = self.config.capture_timeout_s
+        if not self._camera.wait_for_service(timeout_sec=timeout):
+            raise PlanningError(f"camera service {self.config.camera_service} is not available")
+        request = CaptureView.Request(camera_pose=sensor_conversions.matrix_to_pose(pose), seed=seed)
+        done = threading.Event()
+        future = self._camera.call_async(request)
+        future.add_done_callback(lambda _: done.set())
+        if not done.wait(timeout):
+            self._camera.remove_pending_request(future)
+            raise PlanningError(f"camera did not answer within {timeout} s")
+        result = future.result()
+        if result is None or not result.success:
+            raise PlanningError(f"capture failed: {result.message if result else 'no response'}")
+        return conversions.capture_from_response(result)
+
+    def _publish(self, plan: Plan, header: Header, response: PlanSampling.Response, radius_m: float) -> None:
+        self._points_pub.publish(response.interest_points)
+        self._viewpoints_pub.publish(response.viewpoints)
+        self._markers_pub.publish(conversions.plan_markers(plan, header, 0.05 * radius_m, 0.5 * radius_m))
+        for view in plan.views:
+            overlay = saliency_overlay(view.capture.rgb, view.saliency, view.pixels)
+            self._saliency_pub.publish(sensor_conversions.image_to_msg(overlay, "rgb8", header))
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = AttentionNode()
+        executor = MultiThreadedExecutor(num_threads=4)
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
