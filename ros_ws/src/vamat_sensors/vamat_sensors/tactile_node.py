@@ -1,0 +1,161 @@
+"""The simulated DIGIT tactile sensor: presses the current object where it is asked to.
+
+A real driver (a DIGIT on an arm) can replace this node: it serves ``tactile/probe`` and
+publishes every tactile image on ``tactile/image_raw``; nothing downstream knows the images
+are rendered.
+"""
+
+from __future__ import annotations
+
+import traceback
+from dataclasses import dataclass
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_system_default
+from rclpy.service_introspection import ServiceIntrospectionState
+from sensor_msgs.msg import Image
+from std_msgs.msg import Header
+
+from vamat_msgs.msg import ObjectInfo
+from vamat_msgs.srv import TactileProbe
+from vamat_sensors import conversions
+from vamat_sensors.core.gel import GelConfig
+from vamat_sensors.core.object_library import load_object_set
+from vamat_sensors.core.probe_request import ProbeError, validate_probe
+from vamat_sensors.core.scene_object import SceneObject
+from vamat_sensors.core.tactile import TactileConfig, TactileSensor
+from vamat_sensors.core.tactile_shading import ShadingConfig
+
+#: Every parameter: name -> (default, description). Defaults also live in config/tactile.yaml.
+PARAMETERS: dict[str, tuple[object, str]] = {
+    "object_set": ("study63", "object set name or manifest path; must match the scene node's"),
+    "image_width": (120, "tactile image width, pixels (TACTO's DIGIT: 120)"),
+    "image_height": (160, "tactile image height, pixels (TACTO's DIGIT: 160)"),
+    "gel_width_m": (0.020, "gel extent along the image's x axis, m"),
+    "gel_height_m": (0.030, "gel extent along the image's y axis, m"),
+    "gel_stiffness_pa": (3.0e5, "Young's modulus of the elastomer, Pa"),
+    "gel_thickness_m": (0.002, "elastomer thickness, m (with the modulus: the gel's spring rate)"),
+    "max_force_n": (100.0, "largest force a probe may ask for, N (TACTO's range: 0-100 N)"),
+    "max_press_depth_m": (0.005, "deepest press the gel allows, m; beyond it the sensor bottoms out"),
+    "noise_std": (7.0, "Gaussian pixel noise, levels of 255"),
+    "surface_tolerance_m": (0.001, "how far a probed point may lie from the surface, m"),
+    "frame_id": ("digit_optical_frame", "frame id of the tactile images"),
+}
+
+
+@dataclass(frozen=True)
+class TactileNodeConfig:
+    """What the tactile node is started with (read-only at run time)."""
+
+    object_set: str  # name or manifest path, passed to load_object_set
+    sensor: TactileConfig  # gel, optics and noise of every probe
+    max_force_n: float  # forces in (0, max_force_n] are accepted
+    surface_tolerance_m: float  # largest accepted distance of a probed point from the surface
+    frame_id: str  # frame id of the published images
+
+    def __post_init__(self) -> None:
+        if not (self.object_set and self.frame_id):
+            raise ValueError("object_set and frame_id must not be empty")
+        if not (self.max_force_n > 0 and self.surface_tolerance_m > 0):
+            raise ValueError("max_force_n and surface_tolerance_m must be positive")
+        self.sensor.validate()
+
+
+class TactileNode(Node):
+    """Serves ``tactile/probe`` and publishes every tactile image on ``tactile/image_raw``."""
+
+    def __init__(self) -> None:
+        super().__init__("tactile")
+        for name, (default, description) in PARAMETERS.items():
+            descriptor = ParameterDescriptor(description=description, read_only=True)
+            self.declare_parameter(name, default, descriptor)
+        value = {name: self.get_parameter(name).value for name in PARAMETERS}
+        gel = GelConfig(width_px=value["image_width"], height_px=value["image_height"],
+                        width_m=value["gel_width_m"], height_m=value["gel_height_m"],
+                        stiffness_pa=value["gel_stiffness_pa"], thickness_m=value["gel_thickness_m"],
+                        max_press_depth_m=value["max_press_depth_m"])
+        self.config = TactileNodeConfig(
+            object_set=value["object_set"],
+            sensor=TactileConfig(gel=gel, shading=ShadingConfig(noise_std=value["noise_std"])),
+            max_force_n=value["max_force_n"], surface_tolerance_m=value["surface_tolerance_m"],
+            frame_id=value["frame_id"])
+        self._objects = load_object_set(self.config.object_set)
+        self._sensor = TactileSensor(self.config.sensor)
+        self._current: SceneObject | None = None
+
+        self._image_pub = self.create_publisher(Image, "tactile/image_raw", 10)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.create_subscription(ObjectInfo, "scene/object", self._on_object, latched)
+        self._service = self.create_service(TactileProbe, "tactile/probe", self._on_probe)
+        self._service.configure_introspection(self.get_clock(), qos_profile_system_default,
+                                              ServiceIntrospectionState.CONTENTS)
+        self.get_logger().info(
+            f"tactile ready: {len(self._objects)} objects of '{self.config.object_set}', "
+            f"{gel.width_px}x{gel.height_px} px over {gel.width_m * 1e3:.0f} x {gel.height_m * 1e3:.0f} mm, "
+            f"forces up to {self.config.max_force_n} N")
+
+    def _on_object(self, msg: ObjectInfo) -> None:
+        self._current = self._objects.get(msg.object_id)
+        if self._current is None:
+            self.get_logger().warning(
+                f"scene announced '{msg.object_id}', which is not in object set '{self.config.object_set}'")
+        else:
+            self.get_logger().info(f"current object: {msg.object_id} ({msg.name})")
+
+    def _on_probe(self, request: TactileProbe.Request,
+                  response: TactileProbe.Response) -> TactileProbe.Response:
+        try:
+            return self._probe(request, response)
+        except Exception as error:  # a node never dies of a request
+            self.get_logger().error(f"probe failed unexpectedly:\n{traceback.format_exc()}")
+            response.success, response.message = False, f"internal error: {error!r}"
+            return response
+
+    def _probe(self, request: TactileProbe.Request,
+               response: TactileProbe.Response) -> TactileProbe.Response:
+        current = self._current
+        if current is None:
+            return self._refuse(response, "no object loaded (waiting for scene/object)")
+        try:
+            probe = validate_probe(current.mesh, conversions.point_to_array(request.point),
+                                   conversions.point_to_array(request.direction), float(request.force_n),
+                                   max_force_n=self.config.max_force_n,
+                                   tolerance_m=self.config.surface_tolerance_m)
+        except ProbeError as error:
+            return self._refuse(response, f"invalid probe: {error}")
+        result = self._sensor.probe(current.mesh, current.surface, probe.point_m, probe.direction,
+                                    probe.force_n, int(request.seed))
+        header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self.config.frame_id)
+        response.image = conversions.image_to_msg(result.image, "rgb8", header)
+        response.contact = result.contact
+        response.press_depth_m = result.press_depth_m
+        response.success = True
+        response.message = (f"probed {current.object_id}: contact {result.contact}, press "
+                            f"{result.press_depth_m * 1e3:.2f} mm over {result.contact_area_m2 * 1e6:.1f} mm2"
+                            + ("" if result.force_n >= 0.999 * probe.force_n else
+                               f", bottomed out at {result.force_n:.1f} N"))
+        self._image_pub.publish(response.image)
+        return response
+
+    def _refuse(self, response: TactileProbe.Response, reason: str) -> TactileProbe.Response:
+        response.success, response.message = False, reason
+        self.get_logger().warning(f"probe refused: {reason}")
+        return response
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = TactileNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()

@@ -1,0 +1,61 @@
+"""One tactile probe on study63 objects against the bare ray cast of its pixel grid (target: < 50 ms).
+
+The baseline is the Embree ray cast (trimesh, first hits) of the same 120 x 160 grid from the
+same pose, the part of a probe no CPU renderer avoids; the ratio says what the smooth-surface
+lift, the relief, the gel mechanics and the shading add. Figures are printed (run with
+``scripts/run_tests.py --benchmarks``).
+"""
+
+import statistics
+import time
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+import trimesh
+
+from vamat_sensors.core.gel import pixel_grid
+from vamat_sensors.core.object_library import load_object_set
+from vamat_sensors.core.tactile import TactileSensor, rotate, sensor_rotation
+
+OBJECT_STRIDE = 7  # every 7th of the 63 objects: all categories, a few seconds in all
+POINTS_PER_OBJECT = 4
+REPEATS = 3
+
+
+def best_of_ms(function: Callable[[], object]) -> float:
+    """Return the fastest of a few runs, ms: the machine is shared, the minimum is the cost."""
+    times = []
+    for _ in range(REPEATS):
+        start = time.perf_counter()
+        function()
+        times.append(time.perf_counter() - start)
+    return 1e3 * min(times)
+
+
+@pytest.mark.benchmark
+def test_one_tactile_probe() -> None:
+    objects = list(load_object_set("study63").values())[::OBJECT_STRIDE]
+    sensor = TactileSensor()
+    x, y = pixel_grid(sensor.config.gel)
+    grid = np.stack([x.ravel(), y.ravel(), np.zeros(x.size)], axis=1)
+    probe_ms, ray_ms = [], []
+    for index, obj in enumerate(objects):
+        points, faces = trimesh.sample.sample_surface(obj.mesh, POINTS_PER_OBJECT, seed=index)
+        for point, face in zip(points, faces, strict=True):
+            direction = -obj.mesh.face_normals[face]
+            rotation = sensor_rotation(direction)
+            origins = rotate(grid, rotation) + point - sensor.config.standoff_m * rotation[:, 2]
+            rays = np.broadcast_to(rotation[:, 2], origins.shape)
+            sensor.probe(obj.mesh, obj.surface, point, direction, 5.0, 0)  # warm: Embree scene, relief
+            embree = sensor.smooth_surface(obj.mesh).mesh.ray
+            ray_ms.append(best_of_ms(lambda e=embree, o=origins, r=rays: e.intersects_id(
+                o, r, multiple_hits=False, return_locations=True)))
+            probe_ms.append(best_of_ms(
+                lambda o=obj, p=point, d=direction: sensor.probe(o.mesh, o.surface, p, d, 5.0, 0)))
+    probe, ray = statistics.median(probe_ms), statistics.median(ray_ms)
+    gel = sensor.config.gel
+    print(f"\ntactile probe, {len(probe_ms)} probes on {len(objects)} study63 objects, "
+          f"{gel.width_px}x{gel.height_px} px: median {probe:.1f} ms (max {max(probe_ms):.1f}); "
+          f"baseline ray cast of the grid {ray:.1f} ms; probe / ray cast = {probe / ray:.2f}")
+    assert probe < 50.0

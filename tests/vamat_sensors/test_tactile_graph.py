@@ -1,0 +1,73 @@
+"""Graph test: the scene and tactile nodes as processes, probes requested from the test process."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+from sensor_msgs.msg import Image
+
+from vamat_msgs.srv import LoadObject, TactileProbe
+from vamat_sensors import conversions
+
+pytest.importorskip("vamat_sensors.core.probe_request",
+                    reason="the tactile node validates probes with core/probe_request.py (issue 4)")
+
+OBJECT_ID = "study63_001"
+DOWN = np.array([0.0, 0.0, -1.0])
+ALONG_NORMAL = np.zeros(3)  # the service's convention: zero approaches along the inward normal
+
+
+def probe_request(point: np.ndarray, direction: np.ndarray = ALONG_NORMAL, force_n: float = 5.0,
+                  seed: int = 0) -> TactileProbe.Request:
+    return TactileProbe.Request(point=conversions.array_to_point(point),
+                                direction=conversions.array_to_vector3(direction), force_n=force_n, seed=seed)
+
+
+def probe_once_announced(ros_client, request: TactileProbe.Request, timeout_s: float = 20.0):
+    """Probe until the tactile node has received scene/object (it arrives asynchronously)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        response = ros_client.call(TactileProbe, "tactile/probe", request)
+        if response.success or time.monotonic() > deadline:
+            return response
+        time.sleep(0.1)
+
+
+@pytest.mark.graph
+def test_tactile_probes_the_loaded_object_from_another_process(start_node, ros_client) -> None:
+    scene = start_node("vamat_sensors", "scene")
+    tactile = start_node("vamat_sensors", "tactile")
+    images = ros_client.subscribe(Image, "tactile/image_raw")
+
+    early = ros_client.call(TactileProbe, "tactile/probe", probe_request(np.zeros(3)), timeout_s=90)
+    assert not early.success and "no object loaded" in early.message, tactile.log()
+
+    loaded = ros_client.call(LoadObject, "scene/load_object", LoadObject.Request(object_id=OBJECT_ID))
+    assert loaded.success, scene.log()
+    mesh = conversions.msg_to_mesh(loaded.object.mesh)
+    upward = np.flatnonzero(mesh.face_normals[:, 2] > 0.9)
+    top = mesh.triangles_center[upward[np.argmax(mesh.triangles_center[upward, 2])]]  # highest upward face
+    response = probe_once_announced(ros_client, probe_request(top, DOWN, seed=3))
+    assert response.success, response.message + tactile.log()
+    image = conversions.msg_to_image(response.image)
+    assert response.image.encoding == "rgb8" and image.shape == (160, 120, 3)
+    assert response.image.header.frame_id == "digit_optical_frame"
+    assert response.contact and 0.0 < response.press_depth_m <= 0.005
+
+    again = ros_client.call(TactileProbe, "tactile/probe", probe_request(top, DOWN, seed=3))
+    assert again.success and bytes(again.image.data) == bytes(response.image.data)
+
+    for bad, reason in [
+        (probe_request(np.array([math.nan, 0.0, 0.0])), "NaN"),
+        (probe_request(top + np.array([0.0, 0.0, 0.05])), "surface"),
+        (probe_request(top, -DOWN), "away from the surface"),
+        (probe_request(top, force_n=0.0), "force"),
+        (probe_request(top, force_n=-1.0), "force"),
+        (probe_request(top, force_n=1e4), "force"),
+    ]:
+        refused = ros_client.call(TactileProbe, "tactile/probe", bad)
+        assert not refused.success and reason.lower() in refused.message.lower(), refused.message
+    ros_client.wait_for(lambda: len(images) >= 2, timeout_s=10, what="tactile/image_raw")
+    assert tactile.alive() and scene.alive(), tactile.log()
+
