@@ -17,6 +17,7 @@ from typing import Any
 
 import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -43,12 +44,13 @@ class OrchestratorConfig:
     strike_force_n: float
     service_timeout_s: float
     max_attempts: int
+    retry_delay_s: float
     wait_for_decision: bool
     decision_timeout_s: float
 
     def validate(self) -> None:
-        if self.max_attempts < 1:
-            raise ValueError("max_attempts must be >= 1")
+        if self.max_attempts < 1 or self.retry_delay_s < 0:
+            raise ValueError("max_attempts must be >= 1 and retry_delay_s >= 0")
         if min(self.touch_force_n, self.strike_force_n, self.service_timeout_s) <= 0:
             raise ValueError("forces and timeouts must be positive")
 
@@ -60,7 +62,7 @@ class OrchestratorNode(Node):
         super().__init__("orchestrator")
         self.config = self._read_config()
         group = ReentrantCallbackGroup()
-        self._clients = {
+        self._service_clients = {
             srv: self.create_client(srv_type, srv, callback_group=group)
             for srv, srv_type in [("scene/list_objects", ListObjects), ("scene/load_object", LoadObject),
                                   ("attention/plan", PlanSampling), ("camera/capture", CaptureView),
@@ -81,7 +83,7 @@ class OrchestratorNode(Node):
         defaults: dict[str, Any] = {
             "attention_views": 4, "attention_points": 4, "random_views": 6, "random_points": 6,
             "run_seed": 0, "touch_force_n": 10.0, "strike_force_n": 5.0, "service_timeout_s": 60.0,
-            "max_attempts": 3, "wait_for_decision": True, "decision_timeout_s": 60.0,
+            "max_attempts": 3, "retry_delay_s": 1.0, "wait_for_decision": True, "decision_timeout_s": 60.0,
         }
         for name, kind in declared.items():
             self.declare_parameter(name, kind)
@@ -95,7 +97,8 @@ class OrchestratorNode(Node):
                     "random": SampleCounts(value["random_views"], value["random_points"])},
             run_seed=value["run_seed"], touch_force_n=value["touch_force_n"],
             strike_force_n=value["strike_force_n"], service_timeout_s=value["service_timeout_s"],
-            max_attempts=value["max_attempts"], wait_for_decision=value["wait_for_decision"],
+            max_attempts=value["max_attempts"], retry_delay_s=value["retry_delay_s"],
+            wait_for_decision=value["wait_for_decision"],
             decision_timeout_s=value["decision_timeout_s"],
         )
         config.validate()
@@ -168,7 +171,7 @@ class OrchestratorNode(Node):
 
     def _call(self, service: str, request: Any) -> Any:
         """Call a service until it answers success, at most max_attempts times."""
-        client = self._clients[service]
+        client = self._service_clients[service]
         reason = ""
         for attempt in range(1, self.config.max_attempts + 1):
             if not client.wait_for_service(timeout_sec=self.config.service_timeout_s):
@@ -185,6 +188,8 @@ class OrchestratorNode(Node):
                 else:
                     return future.result()
             self.get_logger().warning(f"attempt {attempt}/{self.config.max_attempts}: {reason}")
+            if attempt < self.config.max_attempts:
+                time.sleep(self.config.retry_delay_s)  # e.g. a respawned node, an object not yet seen
         raise EpisodeAbortedError(reason)
 
     def _wait_for_decision(self, episode_id: str) -> MaterialDecision | None:
@@ -209,6 +214,11 @@ class OrchestratorNode(Node):
     def _publish_event(self, spec: EpisodeSpec, event: int, counts: dict[str, int], message: str) -> None:
         self._episode_pub.publish(conversions.episode_event(spec, event, counts, message, self._now()))
 
+    def flush(self, timeout_s: float = 5.0) -> None:
+        """Wait until subscribers (the recorder) acknowledged every published event and sample."""
+        for publisher in [self._episode_pub, *self._sample_pubs.values()]:
+            publisher.wait_for_all_acked(Duration(seconds=timeout_s))
+
     def _now(self) -> Any:
         return self.get_clock().now().to_msg()
 
@@ -223,17 +233,21 @@ def wait_for_future(future: Any, timeout_s: float) -> bool:
 def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
     node = None
+    executor = MultiThreadedExecutor()
+    spinner = threading.Thread(target=executor.spin, daemon=True)
     exit_code = 0
     try:
         node = OrchestratorNode()
-        executor = MultiThreadedExecutor()
         executor.add_node(node)
-        spinner = threading.Thread(target=executor.spin, daemon=True)
         spinner.start()
         exit_code = node.run()
+        node.flush()
     except (KeyboardInterrupt, ExternalShutdownException):
         exit_code = 130
     finally:
+        executor.shutdown()
+        if spinner.is_alive():
+            spinner.join(timeout=5)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
