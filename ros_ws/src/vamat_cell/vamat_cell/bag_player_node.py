@@ -1,0 +1,207 @@
+"""The bag player: republish a recorded run's episodes and samples, for evaluation without simulators.
+
+The recorded CDR bytes are published unchanged, with each topic's recorded type and QoS (reliable
+and deep enough that nothing is dropped; transient local where the recording was latched).
+Before the first message the player waits until every replayed topic has its subscribers;
+after an episode's END it can wait for that episode's ``fusion/decision`` before going on, so
+that a replay as fast as possible decides exactly what the live run decided.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from vamat_cell.core.bag_reader import BagReadError
+from vamat_cell.core.playback import (
+    DEFAULT_TOPICS,
+    Pacer,
+    PlaybackError,
+    PlaybackReader,
+    PlaybackTopic,
+    TopicSelection,
+)
+from vamat_cell.recorder_node import resolve_message_class
+from vamat_msgs.msg import EpisodeEvent, MaterialDecision
+
+#: Exit status when the bag cannot be replayed (missing, unreadable, no wanted topic).
+EXIT_BAD_BAG = 2
+#: Exit status when stopped by Ctrl-C/SIGTERM before the end of the bag.
+EXIT_INTERRUPTED = 130
+#: How long the end of the replay waits for subscribers to acknowledge what they have not yet, s.
+ACK_TIMEOUT_S = 10.0
+
+
+@dataclass(frozen=True)
+class BagPlayerConfig:
+    """The player's parameters, validated."""
+
+    bag: Path
+    rate: float
+    topics: TopicSelection
+    subscriber_timeout_s: float
+    min_subscribers: int
+    start_delay_s: float
+    wait_for_decision: bool
+    decision_timeout_s: float
+    queue_depth: int
+    exit_when_done: bool
+
+    def __post_init__(self) -> None:
+        if not str(self.bag):
+            raise ValueError("parameter 'bag' is required: the bag folder or .mcap file to replay")
+        if min(self.rate, self.subscriber_timeout_s, self.start_delay_s, self.decision_timeout_s) < 0:
+            raise ValueError("rate, subscriber_timeout_s, start_delay_s and decision_timeout_s must be >= 0")
+        if self.min_subscribers < 0 or self.queue_depth < 1:
+            raise ValueError("min_subscribers must be >= 0 and queue_depth >= 1")
+
+
+class BagPlayerNode(Node):
+    """Publishes one bag's selected topics once, paced by ``rate``."""
+
+    def __init__(self) -> None:
+        super().__init__("bag_player")
+        self.config = self._read_config()
+        self.reader = PlaybackReader(self.config.bag, self.config.topics)
+        self._outputs = {topic.topic: self._create_publisher(topic)
+                            for topic in self.reader.playback_topics}
+        self._decided: set[str] = set()
+        self._decision_arrived = threading.Condition()
+        self.create_subscription(MaterialDecision, "fusion/decision", self._on_decision,
+                                 QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        names = ", ".join(self._outputs)
+        self.get_logger().info(f"replaying {names} of {self.reader.path} at rate {self.config.rate or 'max'}")
+
+    def _read_config(self) -> BagPlayerConfig:
+        parameters = {
+            "bag": ("", "the bag folder (or its .mcap file) to replay; required"),
+            "rate": (1.0, "speed: 1.0 the recorded timing, 2.0 twice as fast, 0 as fast as possible"),
+            "topics": (list(DEFAULT_TOPICS), "regular expressions of the recorded topics to replay "
+                                             "(whole name, leading '/' optional); never ground truth"),
+            "subscriber_timeout_s": (30.0, "longest wait for the replayed topics' subscribers, s"),
+            "min_subscribers": (1, "matched subscribers each replayed volatile topic needs to start"),
+            "start_delay_s": (1.0, "pause once they are there, s: the rest of the graph (votes to "
+                                   "fusion) matches meanwhile"),
+            "wait_for_decision": (True, "after an episode's END wait for its fusion/decision"),
+            "decision_timeout_s": (60.0, "longest wait for one decision, s (then go on with a warning)"),
+            "queue_depth": (1000, "keep-last depth of every publisher, messages"),
+            "exit_when_done": (True, "exit (status 0) once every message is published"),
+        }
+        for name, (default, description) in parameters.items():
+            self.declare_parameter(name, default, ParameterDescriptor(description=description))
+        value = {name: self.get_parameter(name).value for name in parameters}
+        return BagPlayerConfig(
+            bag=Path(value["bag"]), rate=float(value["rate"]), topics=TopicSelection(tuple(value["topics"])),
+            subscriber_timeout_s=float(value["subscriber_timeout_s"]),
+            min_subscribers=value["min_subscribers"], start_delay_s=float(value["start_delay_s"]),
+            wait_for_decision=value["wait_for_decision"],
+            decision_timeout_s=float(value["decision_timeout_s"]),
+            queue_depth=value["queue_depth"], exit_when_done=value["exit_when_done"])
+
+    def _create_publisher(self, topic: PlaybackTopic):
+        qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST, depth=max(topic.depth, self.config.queue_depth),
+            reliability=ReliabilityPolicy.RELIABLE if topic.reliable else ReliabilityPolicy.BEST_EFFORT,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL if topic.latched else DurabilityPolicy.VOLATILE)
+        return self.create_publisher(resolve_message_class(topic.type_name), topic.topic, qos)
+
+    def play(self) -> int:
+        """Publish every message of the bag; return the number published."""
+        self._wait_for_subscribers()
+        time.sleep(self.config.start_delay_s)
+        pacer = Pacer(self.config.rate)
+        published = 0
+        for message in self.reader.playback_messages():
+            delay_s = pacer.delay_s(message.log_time_ns, time.monotonic())
+            if delay_s > 0:
+                time.sleep(delay_s)
+            self._outputs[message.topic].publish(message.data)
+            published += 1
+            if self.config.wait_for_decision and message.episode_event is not None:
+                episode_id, event = message.episode_event
+                if event == EpisodeEvent.END:
+                    self._wait_for_decision(episode_id)
+                    pacer.restart()
+        self._wait_for_acknowledgements()
+        self.get_logger().info(f"replay done: {published} messages published")
+        return published
+
+    def _wait_for_acknowledgements(self) -> None:
+        """Keep the process until reliable subscribers have every message (an exit would drop them)."""
+        for topic, publisher in self._outputs.items():
+            if not publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S)):
+                self.get_logger().warning(
+                    f"{topic}: not every message was acknowledged within {ACK_TIMEOUT_S} s")
+
+    def _wait_for_subscribers(self) -> None:
+        """Wait, bounded, for the subscribers of every volatile topic (late ones get latched data anyway)."""
+        latched = {topic.topic for topic in self.reader.playback_topics if topic.latched}
+        deadline = time.monotonic() + self.config.subscriber_timeout_s
+        while True:
+            short = [topic for topic, publisher in self._outputs.items() if topic not in latched
+                     and publisher.get_subscription_count() < self.config.min_subscribers]
+            if not short:
+                return
+            if time.monotonic() >= deadline:
+                self.get_logger().warning(f"starting although {short} have fewer than "
+                                          f"{self.config.min_subscribers} subscribers")
+                return
+            time.sleep(0.05)
+
+    def _wait_for_decision(self, episode_id: str) -> None:
+        deadline = time.monotonic() + self.config.decision_timeout_s
+        with self._decision_arrived:
+            while episode_id not in self._decided:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0 or not self._decision_arrived.wait(remaining):
+                    self.get_logger().warning(f"no decision for {episode_id} within "
+                                              f"{self.config.decision_timeout_s} s; going on")
+                    return
+
+    def _on_decision(self, msg: MaterialDecision) -> None:
+        with self._decision_arrived:
+            self._decided.add(msg.episode_id)
+            self._decision_arrived.notify_all()
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    node = None
+    executor = MultiThreadedExecutor()
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    exit_code = 0
+    try:
+        node = BagPlayerNode()
+        executor.add_node(node)
+        spinner.start()
+        node.play()
+        if not node.config.exit_when_done:
+            spinner.join()
+    except (BagReadError, PlaybackError, ValueError, OSError) as error:
+        rclpy.logging.get_logger("bag_player").error(f"cannot replay: {error}")
+        exit_code = EXIT_BAD_BAG
+    except (KeyboardInterrupt, ExternalShutdownException):
+        exit_code = EXIT_INTERRUPTED
+    finally:
+        # Stop the executor's thread before the node goes: a node destroyed under a spinning
+        # executor aborts the process.
+        executor.shutdown()
+        if spinner.is_alive():
+            spinner.join()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return exit_code
+
+if __name__ == "__main__":
+    sys.exit(main())

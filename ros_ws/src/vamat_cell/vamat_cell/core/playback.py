@@ -1,0 +1,183 @@
+"""Decide what a bag replay publishes, in which order and when.
+
+The bag player republishes the recorded CDR bytes as they are, so what a classifier receives
+in a replay is byte for byte what it received live. This module holds the plain parts: which
+topics to replay (regular expressions, by default the episode events and the samples, never
+ground truth), the QoS each topic was offered with, the messages in log-time order, and the
+pacing (recorded timing scaled by a rate, or as fast as possible).
+
+Messages of ``cell/episode`` also carry their decoded episode id and event, so the player can
+hold the next episode back until the previous one is decided.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+from mcap.records import Channel, Schema
+
+from vamat_cell.core.bag_reader import BagReader, BagReadError
+
+logger = logging.getLogger(__name__)
+
+#: What a replay for evaluation publishes: the episodes and their samples, nothing else.
+DEFAULT_TOPICS = ("cell/episode", "cell/samples/.*")
+#: The topic whose messages mark episodes (EpisodeEvent).
+EPISODE_TOPIC = "cell/episode"
+_NS_PER_S = 1_000_000_000
+
+
+class PlaybackError(ValueError):
+    """A replay cannot be planned: bad patterns, a bag without the wanted topics."""
+
+
+@dataclass(frozen=True)
+class TopicSelection:
+    """Which recorded topics to replay: regular expressions matched against the whole name.
+
+    A pattern matches a topic with or without its leading slash, so ``cell/samples/.*``
+    selects ``/cell/samples/vision``.
+    """
+
+    patterns: tuple[str, ...] = DEFAULT_TOPICS
+
+    def __post_init__(self) -> None:
+        if not self.patterns:
+            raise PlaybackError("no topic patterns: nothing would be replayed")
+        for pattern in self.patterns:
+            try:
+                re.compile(pattern)
+            except re.error as error:
+                raise PlaybackError(f"topic pattern {pattern!r} is not a regular expression: {error}") \
+                    from None
+
+    def accepts(self, topic: str) -> bool:
+        """Whether ``topic`` is to be replayed."""
+        names = (topic, topic.lstrip("/"))
+        return any(re.fullmatch(pattern, name) for pattern in self.patterns for name in names)
+
+
+@dataclass(frozen=True)
+class PlaybackTopic:
+    """A replayed topic with the QoS its recorded publishers offered."""
+
+    topic: str
+    type_name: str  # e.g. vamat_msgs/msg/Sample
+    reliable: bool  # every recorded publisher offered reliable
+    latched: bool  # every recorded publisher offered transient local (e.g. scene/object)
+    depth: int  # the largest recorded keep-last depth, 0 when unknown
+
+
+@dataclass(frozen=True)
+class PlaybackMessage:
+    """One message to publish: its recorded bytes and when it was recorded."""
+
+    topic: str
+    data: bytes  # the recorded CDR, published unchanged
+    log_time_ns: int
+    episode_event: tuple[str, int] | None = None  # (episode_id, event) on the episode topic
+
+
+def topic_from_channel(channel: Channel, type_name: str) -> PlaybackTopic:
+    """Describe a recorded channel; its QoS comes from the ``offered_qos_profiles`` metadata."""
+    text = channel.metadata.get("offered_qos_profiles", "")
+    try:
+        offers = yaml.safe_load(text) if text else []
+    except yaml.YAMLError:
+        logger.warning("%s: unreadable offered_qos_profiles; replaying it reliable and volatile",
+                       channel.topic)
+        offers = []
+    offers = [offer for offer in offers or [] if isinstance(offer, dict)]
+    reliable = not offers or all(offer.get("reliability") == "reliable" for offer in offers)
+    latched = bool(offers) and all(offer.get("durability") == "transient_local" for offer in offers)
+    depth = max((int(offer.get("depth") or 0) for offer in offers), default=0)
+    return PlaybackTopic(channel.topic, type_name, reliable, latched, depth)
+
+
+def is_episode_topic(topic: str) -> bool:
+    """Whether ``topic`` carries episode events (in any namespace)."""
+    return topic.lstrip("/").endswith(EPISODE_TOPIC)
+
+
+class PlaybackReader(BagReader):
+    """A bag opened for replay: the selected topics and their raw messages in log-time order.
+
+    A bag that was not closed (its recorder was killed) is read in file order, which is the
+    order the recorder received the messages in.
+    """
+
+    def __init__(self, path: Path, selection: TopicSelection | None = None) -> None:
+        super().__init__(path)
+        self.selection = selection or TopicSelection()
+        self._topics = self._selected_topics()
+
+    @property
+    def playback_topics(self) -> tuple[PlaybackTopic, ...]:
+        """The replayed topics, sorted by name."""
+        return self._topics
+
+    def _selected_topics(self) -> tuple[PlaybackTopic, ...]:
+        found: dict[str, PlaybackTopic] = {}
+        for schema, channel in self._channels():
+            if channel.topic not in found and self.selection.accepts(channel.topic):
+                if schema is None:
+                    raise BagReadError(f"{self.path}: topic {channel.topic} has no schema")
+                found[channel.topic] = topic_from_channel(channel, schema.name)
+        if not found:
+            raise PlaybackError(f"{self.path} holds no topic matching {list(self.selection.patterns)} "
+                                f"(it has {sorted(self.topics)})")
+        return tuple(found[topic] for topic in sorted(found))
+
+    def _channels(self) -> Iterator[tuple[Schema | None, Channel]]:
+        if self.summary is not None:
+            for channel in self.summary.channels.values():
+                yield self.summary.schemas.get(channel.schema_id), channel
+            return
+        for schema, channel, _ in self._raw_messages(None):
+            yield schema, channel
+
+    def playback_messages(self) -> Iterator[PlaybackMessage]:
+        """Yield every message of the replayed topics, episode events decoded."""
+        topics = [topic.topic for topic in self._topics]
+        for schema, channel, record in self._raw_messages(topics):
+            event = None
+            if schema is not None and is_episode_topic(channel.topic):
+                self._register(schema)
+                decoded = self.typestore.deserialize_cdr(record.data, schema.name)
+                event = (decoded.episode_id, int(decoded.event))
+            yield PlaybackMessage(channel.topic, bytes(record.data), record.log_time, event)
+
+
+class Pacer:
+    """Turn recorded log times into waits: ``rate`` times the recorded speed, 0 as fast as possible.
+
+    The first message after a start or ``restart()`` goes out at once and sets the reference;
+    later ones keep their recorded distance to it, divided by ``rate``. Restart after pausing
+    (waiting for a decision), so that the pause is not made up by rushing the next messages.
+    """
+
+    def __init__(self, rate: float) -> None:
+        if not rate >= 0:
+            raise PlaybackError(f"rate must be >= 0 (0: as fast as possible), got {rate}")
+        self.rate = rate
+        self._reference: tuple[int, float] | None = None
+
+    def delay_s(self, log_time_ns: int, now_s: float) -> float:
+        """Return how long to wait, from ``now_s``, before publishing a message logged at ``log_time_ns``."""
+        if self.rate == 0:
+            return 0.0
+        if self._reference is None:
+            self._reference = (log_time_ns, now_s)
+            return 0.0
+        reference_ns, reference_s = self._reference
+        due_s = reference_s + (log_time_ns - reference_ns) / _NS_PER_S / self.rate
+        return max(0.0, due_s - now_s)
+
+    def restart(self) -> None:
+        self._reference = None
+
