@@ -1,0 +1,135 @@
+"""Build per-modality datasets from the cell's MCAP bags, with an on-disk cache.
+
+Every ``cell/samples/<modality>`` message becomes a sample labelled through its episode: an
+EpisodeEvent START names the episode's object, and ``scene/ground_truth`` (MaterialLabel) names
+the object's material. Only this offline path reads ground truth; no node does. Bags are read
+with rosbags (no ROS install needed); vamat types are registered from the bag's own schemas,
+or from the installed .msg files when a bag lacks them.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from rosbags.interfaces import MessageDefinitionFormat
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+from vamat_classify.conversions import sample_array
+from vamat_classify.core.dataset import MODALITIES, ModalityDataset
+
+LOGGER = logging.getLogger(__name__)
+EPISODE_START = 0
+
+
+def vamat_typestore(bag_types: dict | None = None) -> Any:
+    """Return a Jazzy typestore with vamat_msgs registered: ``bag_types`` first, the rest from .msg files.
+
+    A bag's own schemas win, so a bag recorded before the contract grew still deserialises.
+    """
+    from ament_index_python.packages import get_package_share_directory
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    types: dict = dict(bag_types or {})
+    for path in sorted((Path(get_package_share_directory("vamat_msgs")) / "msg").glob("*.msg")):
+        name = f"vamat_msgs/msg/{path.stem}"
+        if name not in types:
+            types.update(get_types_from_msg(path.read_text(), name))
+    store.register(types)
+    return store
+
+
+def _bag_types(connections: Sequence[Any]) -> dict:
+    """Parse the message definitions a bag carries for its non-standard types."""
+    standard = get_typestore(Stores.ROS2_JAZZY).fielddefs
+    types: dict = {}
+    for connection in connections:
+        msgdef = getattr(connection, "msgdef", None)
+        if (connection.msgtype not in standard and msgdef is not None and msgdef.data
+                and msgdef.format == MessageDefinitionFormat.MSG):
+            parsed = get_types_from_msg(msgdef.data, connection.msgtype)
+            types.update({k: v for k, v in parsed.items() if k not in standard})
+    return types
+
+
+def _topic_role(topic: str) -> str | None:
+    """Return "episode", "label" or a modality for the topics datasets need, whatever the namespace."""
+    name = "/" + topic.strip("/")
+    if name.endswith("/cell/episode"):
+        return "episode"
+    if name.endswith("/scene/ground_truth"):
+        return "label"
+    for modality in MODALITIES:
+        if name.endswith(f"/cell/samples/{modality}"):
+            return modality
+    return None
+
+
+def read_bag(path: Path) -> dict[str, ModalityDataset]:
+    """Extract every labelled sample of a bag, per modality."""
+    episodes: dict[str, str] = {}
+    materials: dict[str, str] = {}
+    pending: list[tuple[str, Any, np.ndarray, int]] = []
+    with Reader(Path(path)) as reader:
+        wanted = [c for c in reader.connections if _topic_role(c.topic)]
+        store = vamat_typestore(_bag_types(wanted))
+        for connection, _, raw in reader.messages(connections=wanted):
+            msg = store.deserialize_cdr(raw, connection.msgtype)
+            role = _topic_role(connection.topic)
+            if role == "episode":
+                if msg.event == EPISODE_START:
+                    episodes[msg.episode_id] = msg.object_id
+            elif role == "label":
+                materials[msg.object_id] = msg.material
+            else:
+                array, rate = sample_array(msg)
+                pending.append((role, msg, array, rate))
+    datasets = {m: ModalityDataset(m) for m in MODALITIES}
+    skipped = 0
+    for modality, msg, array, rate in pending:
+        object_id = episodes.get(msg.episode_id)
+        if object_id is None or object_id not in materials:
+            skipped += 1
+            continue
+        datasets[modality].append(array, material=materials[object_id], object_id=object_id,
+                                  episode_id=msg.episode_id, strategy=msg.strategy, index=msg.index,
+                                  sample_rate_hz=rate)
+    if skipped:
+        LOGGER.warning("%s: %d samples without a labelled episode were skipped", path, skipped)
+    return datasets
+
+
+def bag_digest(path: Path) -> str:
+    """Return a sha256 over the bag's file names and contents (the cache key)."""
+    digest = hashlib.sha256()
+    files = sorted(p for p in Path(path).rglob("*") if p.is_file()) if Path(path).is_dir() else [Path(path)]
+    for file in files:
+        digest.update(file.name.encode())
+        with file.open("rb") as stream:
+            for block in iter(lambda: stream.read(1 << 20), b""):
+                digest.update(block)
+    return digest.hexdigest()
+
+
+def load_bags(paths: Sequence[Path], cache_dir: Path | None = None) -> dict[str, ModalityDataset]:
+    """Return the joined datasets of several bags, extracting each bag once into ``cache_dir``."""
+    joined = {m: ModalityDataset(m) for m in MODALITIES}
+    for path in paths:
+        entry = Path(cache_dir) / bag_digest(path) if cache_dir else None
+        if entry is not None and (entry / "complete").is_file():
+            datasets = {m: ModalityDataset.load(entry, m) for m in MODALITIES}
+            LOGGER.info("%s: from cache %s", path, entry)
+        else:
+            datasets = read_bag(path)
+            if entry is not None:
+                for dataset in datasets.values():
+                    dataset.save(entry)
+                (entry / "complete").write_text(str(path))
+        for modality in MODALITIES:
+            joined[modality].extend(datasets[modality])
+    return joined

@@ -1,0 +1,123 @@
+"""Classifier node: one material vote (probabilities and embedding) per sample of its modality.
+
+One class serves vision, touch and audio; the console scripts ``vision_classifier``,
+``touch_classifier`` and ``audio_classifier`` fix the modality and the node name. Without a
+usable checkpoint the node refuses to start and says how to train one.
+"""
+
+from __future__ import annotations
+
+import sys
+import traceback
+from dataclasses import dataclass
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from vamat_classify import conversions
+from vamat_classify.checkpoint import HOW_TO_TRAIN, CheckpointError, load_checkpoint
+from vamat_classify.core.classifier import MaterialClassifier
+from vamat_classify.core.dataset import MODALITIES
+from vamat_msgs.msg import MaterialVote, Sample
+
+#: Samples and votes are few and must not be lost: reliable, with room for a whole episode.
+QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class ClassifierStartError(RuntimeError):
+    """The node cannot classify (no checkpoint, wrong modality, unreadable file)."""
+
+
+@dataclass(frozen=True)
+class ClassifierConfig:
+    modality: str
+    checkpoint: str
+    device: str
+
+    def validate(self) -> ClassifierConfig:
+        if self.modality not in MODALITIES:
+            raise ClassifierStartError(f"unknown modality {self.modality!r}; known: {list(MODALITIES)}")
+        if not self.checkpoint:
+            raise ClassifierStartError(f"no checkpoint configured for the {self.modality} classifier; "
+                                       f"{HOW_TO_TRAIN} as -p checkpoint:=<path>")
+        return self
+
+
+class ClassifierNode(Node):
+    def __init__(self, modality: str) -> None:
+        super().__init__(f"{modality}_classifier")
+        params = {
+            "checkpoint": ("", "path of a vamat classifier checkpoint.pt written by scripts/train.py"),
+            "device": ("cpu", "torch device to classify on, e.g. cpu or cuda"),
+        }
+        for name, (default, description) in params.items():
+            self.declare_parameter(name, default, ParameterDescriptor(description=description))
+        self.config = ClassifierConfig(modality, *(self.get_parameter(n).value for n in params)).validate()
+        self.add_on_set_parameters_callback(lambda _: SetParametersResult(
+            successful=False, reason="the checkpoint is loaded at start: restart the node to change it"))
+        try:
+            payload = load_checkpoint(self.config.checkpoint, kind="classifier")
+        except CheckpointError as error:
+            raise ClassifierStartError(str(error)) from error
+        if payload["modality"] != modality:
+            raise ClassifierStartError(f"{self.config.checkpoint} classifies {payload['modality']}, "
+                                       f"not {modality}; {HOW_TO_TRAIN}")
+        self.classifier = MaterialClassifier.from_checkpoint(payload, self.config.device)
+        self.publisher = self.create_publisher(MaterialVote, f"classify/{modality}/votes", QOS)
+        self.subscription = self.create_subscription(Sample, f"cell/samples/{modality}", self.on_sample, QOS)
+        self.get_logger().info(f"classifying {modality} samples with {self.classifier.model_id} "
+                               f"({self.config.checkpoint})")
+
+    def on_sample(self, sample: Sample) -> None:
+        """Classify one sample and publish its vote; a bad sample is logged, never fatal."""
+        if sample.modality != self.config.modality:
+            self.get_logger().warning(
+                f"ignoring a {sample.modality} sample on the {self.config.modality} topic")
+            return
+        try:
+            array, rate = conversions.sample_array(sample)
+            prediction = self.classifier.classify(array, rate)
+        except Exception:  # noqa: BLE001 - one bad sample must not stop the node
+            self.get_logger().error(f"cannot classify sample {sample.episode_id}/{sample.index}:\n"
+                                    f"{traceback.format_exc()}")
+            return
+        stamp = self.get_clock().now().to_msg()
+        self.publisher.publish(conversions.prediction_to_msg(
+            prediction, sample, self.classifier.labels, self.classifier.model_id, stamp))
+
+
+def main(args: list[str] | None = None, modality: str = "vision") -> int:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = ClassifierNode(modality)
+        rclpy.spin(node)
+    except ClassifierStartError as error:
+        rclpy.logging.get_logger(f"{modality}_classifier").fatal(f"refusing to start: {error}")
+        return 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def main_vision(args: list[str] | None = None) -> int:
+    return main(args, "vision")
+
+
+def main_touch(args: list[str] | None = None) -> int:
+    return main(args, "touch")
+
+
+def main_audio(args: list[str] | None = None) -> int:
+    return main(args, "audio")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,60 @@
+"""Map vamat_classify's core types to and from messages: samples in, votes and decisions out.
+
+The readers only use message fields, so they take rclpy messages and rosbags-deserialised ones alike.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from builtin_interfaces.msg import Time
+
+from vamat_classify.core.classifier import Prediction
+from vamat_classify.core.episode import Decision, Vote
+from vamat_msgs.msg import MaterialDecision, MaterialVote, Sample
+from vamat_sensors import conversions
+
+
+def sample_array(sample: Sample) -> tuple[np.ndarray, int]:
+    """Return (raw array, sample rate) of a Sample message: the image, or the mono audio clip."""
+    if sample.modality == "audio":
+        clip, rate = conversions.msg_to_audio(sample.audio)
+        return (clip if clip.ndim == 1 else clip.mean(axis=1)).astype(np.float32), rate
+    image = conversions.msg_to_image(sample.image)
+    if sample.image.encoding == "bgr8":
+        image = image[:, :, ::-1]
+    return np.ascontiguousarray(image), 0
+
+
+def prediction_to_msg(prediction: Prediction, sample: Sample, labels: tuple[str, ...], model_id: str,
+                      stamp: Time) -> MaterialVote:
+    msg = MaterialVote()
+    msg.header.stamp = stamp
+    msg.header.frame_id = sample.header.frame_id
+    msg.episode_id = sample.episode_id
+    msg.sample_index = sample.index
+    msg.modality = sample.modality
+    msg.model_id = model_id
+    msg.labels = list(labels)
+    msg.probabilities = prediction.probabilities.astype(np.float32)
+    msg.predicted = labels[prediction.predicted]
+    msg.embedding = prediction.embedding.astype(np.float32)
+    return msg
+
+
+def msg_to_vote(msg: MaterialVote) -> Vote:
+    return Vote(msg.modality, int(msg.sample_index), tuple(msg.labels),
+                np.asarray(msg.probabilities, np.float64), np.asarray(msg.embedding, np.float32))
+
+
+def decision_to_msg(decision: Decision, stamp: Time) -> MaterialDecision:
+    msg = MaterialDecision()
+    msg.header.stamp = stamp
+    msg.episode_id = decision.episode_id
+    msg.predicted = decision.predicted
+    msg.labels = list(decision.labels)
+    msg.probabilities = decision.probabilities.astype(np.float32)
+    msg.modalities = list(decision.modalities)
+    msg.modality_predictions = list(decision.modality_predictions)
+    msg.samples_used = [int(n) for n in decision.samples_used]
+    msg.method = decision.method
+    return msg

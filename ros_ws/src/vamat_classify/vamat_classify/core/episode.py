@@ -1,0 +1,109 @@
+"""Collect an episode's votes and fuse them into one material decision when it ends.
+
+The fusion node feeds every MaterialVote and episode event here. An ended episode is decided
+once every vote the END event counted has arrived, or once its grace period has passed (a vote
+can trail the END event). The decision holds each modality's majority vote and fused
+probabilities: the feature MLP's, averaged over the episode's sample sets, when a fusion model
+is loaded and every modality it needs voted; else the mean of the modalities' mean
+probabilities.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from vamat_classify.core.fusion import fused_probabilities
+from vamat_classify.core.models import FusionMLP
+from vamat_classify.core.voting import majority_vote
+
+
+@dataclass(frozen=True)
+class Vote:
+    modality: str
+    sample_index: int
+    labels: tuple[str, ...]
+    probabilities: np.ndarray
+    embedding: np.ndarray
+
+
+@dataclass(frozen=True)
+class Decision:
+    episode_id: str
+    predicted: str
+    labels: tuple[str, ...]
+    probabilities: np.ndarray
+    modalities: tuple[str, ...]
+    modality_predictions: tuple[str, ...]
+    samples_used: tuple[int, ...]
+    method: str
+
+
+@dataclass
+class _Episode:
+    votes: dict[str, dict[int, Vote]] = field(default_factory=dict)
+    expected: dict[str, int] | None = None
+    deadline_s: float = float("inf")
+
+
+class EpisodeFuser:
+    """Per-episode vote store and decision maker; time is passed in, never read."""
+
+    def __init__(self, labels: Sequence[str], *, grace_s: float = 5.0, mlp: FusionMLP | None = None,
+                 mlp_modalities: Sequence[str] = ()) -> None:
+        self.labels = tuple(labels)
+        self.grace_s = grace_s
+        self.mlp = mlp
+        self.mlp_modalities = tuple(mlp_modalities)
+        self._episodes: dict[str, _Episode] = {}
+
+    def add_vote(self, episode_id: str, vote: Vote) -> None:
+        """Store a vote, its probabilities reordered to this fuser's labels."""
+        order = [vote.labels.index(label) for label in self.labels]
+        probabilities = np.asarray(vote.probabilities, np.float64)[order]
+        aligned = Vote(vote.modality, vote.sample_index, self.labels, probabilities,
+                       np.asarray(vote.embedding, np.float32))
+        self._episodes.setdefault(episode_id, _Episode()).votes.setdefault(vote.modality, {})[
+            vote.sample_index] = aligned
+
+    def end(self, episode_id: str, expected: dict[str, int], now_s: float) -> None:
+        """Mark an episode ended, expecting ``expected[modality]`` votes."""
+        episode = self._episodes.setdefault(episode_id, _Episode())
+        episode.expected = {m: n for m, n in expected.items() if n > 0}
+        episode.deadline_s = now_s + self.grace_s
+
+    def abort(self, episode_id: str) -> None:
+        self._episodes.pop(episode_id, None)
+
+    def due(self, now_s: float) -> list[str]:
+        """Return ended episodes whose votes are complete or whose grace period is over."""
+        return [e for e, ep in self._episodes.items() if ep.expected is not None and (
+            now_s >= ep.deadline_s or all(len(ep.votes.get(m, {})) >= n for m, n in ep.expected.items()))]
+
+    def decide(self, episode_id: str) -> Decision | None:
+        """Fuse and forget an episode; None when it has no votes."""
+        episode = self._episodes.pop(episode_id, None)
+        if episode is None or not episode.votes:
+            return None
+        modalities = tuple(sorted(episode.votes, key=lambda m: (m not in self.mlp_modalities, m)))
+        per_modality = {m: [episode.votes[m][i] for i in sorted(episode.votes[m])] for m in modalities}
+        predictions = []
+        for m in modalities:
+            probabilities = np.stack([v.probabilities for v in per_modality[m]])
+            predictions.append(self.labels[majority_vote(probabilities.argmax(1), probabilities)])
+        fused, method = self._fuse(per_modality)
+        return Decision(episode_id, self.labels[int(np.argmax(fused))], self.labels, fused, modalities,
+                        tuple(predictions), tuple(len(per_modality[m]) for m in modalities), method)
+
+    def _fuse(self, per_modality: dict[str, list[Vote]]) -> tuple[np.ndarray, str]:
+        if self.mlp is not None and all(m in per_modality for m in self.mlp_modalities):
+            count = max(len(per_modality[m]) for m in self.mlp_modalities)
+            rows = np.stack([np.concatenate([per_modality[m][t % len(per_modality[m])].embedding
+                                             for m in self.mlp_modalities]) for t in range(count)])
+            if rows.shape[1] == self.mlp.feature_mean.numel():
+                return fused_probabilities(self.mlp, rows).mean(axis=0), "feature_mlp"
+        means = [np.mean([v.probabilities for v in votes], axis=0) for votes in per_modality.values()]
+        fused = np.mean(means, axis=0)
+        return fused / fused.sum(), "mean_probability"

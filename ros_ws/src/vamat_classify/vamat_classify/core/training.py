@@ -1,0 +1,223 @@
+"""Train a material classifier with the seed's per-modality recipes, seeded and repeatable.
+
+Recipes (section 3.3 of the seed): vision Adam 1e-4 (betas 0.9/0.999, eps 1e-8, no weight
+decay) with StepLR 7/0.1 and augmentation; touch SGD 1e-3 momentum 0.9, StepLR 7/0.1, a
+weighted random sampler and early stopping; audio time and frequency masking. The seed names no
+optimiser for audio: it uses the vision one. Early stopping watches the validation loss, of
+validation objects (never the test objects).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+import torch
+from torch import nn
+from torch.utils.data import DataLoader, Dataset, WeightedRandomSampler
+
+from vamat_classify.core.dataset import MODALITIES, DatasetError, ModalityDataset
+from vamat_classify.core.models import BACKBONES
+from vamat_classify.core.preprocess import Preprocessor
+
+LOGGER = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Everything that decides a training run; stored in the checkpoint as a dict."""
+
+    modality: str
+    backbone: str = "resnet18"
+    epochs: int = 20
+    batch_size: int = 16
+    optimizer: str = "adam"  # "adam" or "sgd"
+    lr: float = 1e-4
+    momentum: float = 0.9  # sgd only
+    betas: tuple[float, float] = (0.9, 0.999)  # adam only
+    eps: float = 1e-8  # adam only
+    weight_decay: float = 0.0
+    step_size: int = 7  # StepLR: epochs between decays
+    gamma: float = 0.1  # StepLR: decay factor
+    augment: bool = True  # vision: flips, rotation, jitter, blur, grey; audio: masks; touch: none
+    weighted_sampler: bool = False  # draw training samples inversely to their class frequency
+    early_stopping_patience: int = 0  # epochs without a better validation loss before stopping; 0: off
+    seed: int = 0
+
+    def validate(self) -> TrainConfig:
+        if self.modality not in MODALITIES:
+            raise DatasetError(f"unknown modality {self.modality!r}; known: {list(MODALITIES)}")
+        if self.backbone not in BACKBONES:
+            raise DatasetError(f"unknown backbone {self.backbone!r}; known: {list(BACKBONES)}")
+        if self.optimizer not in ("adam", "sgd"):
+            raise DatasetError(f"unknown optimizer {self.optimizer!r}; known: ['adam', 'sgd']")
+        if self.epochs < 1 or self.batch_size < 1 or self.lr <= 0 or self.step_size < 1:
+            raise DatasetError("epochs, batch_size, lr and step_size must be positive")
+        return self
+
+    def as_dict(self) -> dict:
+        values = asdict(self)
+        values["betas"] = list(self.betas)
+        return values
+
+
+def recipe(modality: str, **overrides: object) -> TrainConfig:
+    """Return the seed's recipe for a modality, with ``overrides`` applied."""
+    base = {
+        "vision": TrainConfig("vision", optimizer="adam", lr=1e-4, augment=True),
+        "touch": TrainConfig("touch", optimizer="sgd", lr=1e-3, momentum=0.9, augment=False,
+                             weighted_sampler=True, early_stopping_patience=5),
+        "audio": TrainConfig("audio", optimizer="adam", lr=1e-4, augment=True),
+    }
+    if modality not in base:
+        raise DatasetError(f"unknown modality {modality!r}; known: {list(base)}")
+    return replace(base[modality], **overrides).validate()
+
+
+class PreparedDataset(Dataset):
+    """Samples prepared once (crop or log-Mel), finished (augmented, normalised) per draw."""
+
+    def __init__(self, data: ModalityDataset, preprocessor: Preprocessor) -> None:
+        self.preprocessor = preprocessor
+        self.inputs = [preprocessor.prepare(x, rate) for x, rate in
+                       zip(data.inputs, data.sample_rates_hz, strict=True)]
+        self.labels = torch.from_numpy(data.labels)
+
+    def __len__(self) -> int:
+        return len(self.inputs)
+
+    def __getitem__(self, i: int) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.preprocessor.finish(self.inputs[i]), self.labels[i]
+
+
+@dataclass(frozen=True)
+class EpochStats:
+    epoch: int
+    train_loss: float
+    train_accuracy: float
+    val_loss: float  # nan without validation samples
+    val_accuracy: float
+    lr: float
+    seconds: float
+
+
+@dataclass
+class TrainResult:
+    history: list[EpochStats]
+    best_epoch: int  # the epoch whose weights the model holds at the end
+    train_time_s: float
+
+
+@contextlib.contextmanager
+def deterministic(seed: int) -> Iterator[torch.Generator]:
+    """Seed torch and force deterministic kernels for the block; yield a seeded generator."""
+    previous = torch.are_deterministic_algorithms_enabled()
+    torch.manual_seed(seed)
+    torch.use_deterministic_algorithms(True, warn_only=True)
+    try:
+        yield torch.Generator().manual_seed(seed)
+    finally:
+        torch.use_deterministic_algorithms(previous)
+
+
+def make_loader(dataset: PreparedDataset, config: TrainConfig, generator: torch.Generator,
+                train: bool) -> DataLoader:
+    """Return a single-process loader; training draws with the weighted sampler if configured."""
+    if train and config.weighted_sampler:
+        counts = torch.bincount(dataset.labels, minlength=int(dataset.labels.max()) + 1).clamp(min=1)
+        weights = (1.0 / counts.double())[dataset.labels]
+        sampler = WeightedRandomSampler(weights, len(dataset), replacement=True, generator=generator)
+        return DataLoader(dataset, batch_size=config.batch_size, sampler=sampler)
+    return DataLoader(dataset, batch_size=config.batch_size, shuffle=train, generator=generator)
+
+
+def make_optimizer(model: nn.Module, config: TrainConfig) -> torch.optim.Optimizer:
+    if config.optimizer == "sgd":
+        return torch.optim.SGD(model.parameters(), lr=config.lr, momentum=config.momentum,
+                               weight_decay=config.weight_decay)
+    return torch.optim.Adam(model.parameters(), lr=config.lr, betas=config.betas, eps=config.eps,
+                            weight_decay=config.weight_decay)
+
+
+def train_one_epoch(model: nn.Module, criterion: nn.Module, optimizer: torch.optim.Optimizer,
+                    loader: DataLoader, device: str) -> tuple[float, float]:
+    """Run one pass over ``loader``; return (mean loss, accuracy)."""
+    model.train()
+    total_loss, correct, seen = 0.0, 0, 0
+    for x, y in loader:
+        x, y = x.to(device), y.to(device)
+        optimizer.zero_grad()
+        logits = model(x)
+        loss = criterion(logits, y)
+        loss.backward()
+        optimizer.step()
+        total_loss += loss.item() * len(y)
+        correct += int((logits.argmax(1) == y).sum())
+        seen += len(y)
+    return total_loss / max(seen, 1), correct / max(seen, 1)
+
+
+def evaluate(model: nn.Module, criterion: nn.Module, loader: DataLoader, device: str) -> tuple[float, float]:
+    """Return (mean loss, accuracy) of ``model`` on ``loader``; nan for an empty loader."""
+    model.eval()
+    total_loss, correct, seen = 0.0, 0, 0
+    with torch.no_grad():
+        for x, y in loader:
+            x, y = x.to(device), y.to(device)
+            logits = model(x)
+            total_loss += criterion(logits, y).item() * len(y)
+            correct += int((logits.argmax(1) == y).sum())
+            seen += len(y)
+    if not seen:
+        return float("nan"), float("nan")
+    return total_loss / seen, correct / seen
+
+
+def fit(model: nn.Module, train_data: PreparedDataset, val_data: PreparedDataset | None,
+        config: TrainConfig, *, device: str = "cpu",
+        on_epoch: Callable[[EpochStats], None] | None = None) -> TrainResult:
+    """Train ``model`` in place under ``config``; keep the weights of the best validation loss.
+
+    Without validation samples the last epoch's weights are kept.
+    """
+    config.validate()
+    if not len(train_data):
+        raise DatasetError("no training samples")
+    with deterministic(config.seed) as generator:
+        model.to(device)
+        criterion = nn.CrossEntropyLoss()
+        optimizer = make_optimizer(model, config)
+        scheduler = torch.optim.lr_scheduler.StepLR(optimizer, step_size=config.step_size, gamma=config.gamma)
+        train_loader = make_loader(train_data, config, generator, train=True)
+        val_loader = make_loader(val_data, config, generator, train=False) if val_data else None
+        history: list[EpochStats] = []
+        best_loss, best_epoch, best_state, stale = float("inf"), 0, None, 0
+        started = time.perf_counter()
+        for epoch in range(1, config.epochs + 1):
+            t0 = time.perf_counter()
+            lr = optimizer.param_groups[0]["lr"]
+            train_loss, train_acc = train_one_epoch(model, criterion, optimizer, train_loader, device)
+            scheduler.step()
+            val_loss, val_acc = (evaluate(model, criterion, val_loader, device) if val_loader
+                                 else (float("nan"), float("nan")))
+            stats = EpochStats(epoch, train_loss, train_acc, val_loss, val_acc, lr, time.perf_counter() - t0)
+            history.append(stats)
+            if on_epoch:
+                on_epoch(stats)
+            if np.isfinite(val_loss) and val_loss < best_loss:
+                best_loss, best_epoch, stale = val_loss, epoch, 0
+                best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
+            elif np.isfinite(val_loss):
+                stale += 1
+                if config.early_stopping_patience and stale >= config.early_stopping_patience:
+                    LOGGER.info("early stop after epoch %d (best %d)", epoch, best_epoch)
+                    break
+        if best_state is not None:
+            model.load_state_dict(best_state)
+        else:
+            best_epoch = history[-1].epoch
+        return TrainResult(history, best_epoch, time.perf_counter() - started)

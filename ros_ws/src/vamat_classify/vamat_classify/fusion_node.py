@@ -1,0 +1,148 @@
+"""Fusion node: one MaterialDecision per ended episode, from the classifiers' votes.
+
+It never sees ground truth: it subscribes only to the vote topics and ``cell/episode``. With a
+fusion checkpoint it fuses the backbones' embeddings with the trained MLP; without one it
+averages the modalities' probabilities (the decision's ``method`` says which).
+"""
+
+from __future__ import annotations
+
+import sys
+import traceback
+from dataclasses import dataclass
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from vamat_classify import conversions
+from vamat_classify.checkpoint import CheckpointError, load_checkpoint
+from vamat_classify.classifier_node import QOS
+from vamat_classify.core.dataset import MODALITIES
+from vamat_classify.core.episode import EpisodeFuser
+from vamat_classify.core.fusion import fusion_from_payload
+from vamat_msgs.msg import EpisodeEvent, MaterialDecision, MaterialVote
+from vamat_sensors.core.scene_object import MATERIALS
+
+
+@dataclass(frozen=True)
+class FusionNodeConfig:
+    fusion_checkpoint: str
+    grace_s: float
+    modalities: tuple[str, ...]
+
+    def validate(self) -> FusionNodeConfig:
+        unknown = set(self.modalities) - set(MODALITIES)
+        if unknown or not self.modalities:
+            raise ValueError(f"modalities must be a non-empty subset of {list(MODALITIES)}, "
+                             f"got {self.modalities}")
+        if self.grace_s < 0:
+            raise ValueError(f"grace_s must be >= 0, got {self.grace_s}")
+        return self
+
+
+class FusionNode(Node):
+    def __init__(self) -> None:
+        super().__init__("fusion")
+        params = {
+            "fusion_checkpoint": ("", "fusion checkpoint of scripts/train.py --fusion; empty: average"),
+            "grace_s": (5.0, "seconds to wait after an episode END for votes still on their way"),
+            "modalities": (list(MODALITIES), "modalities whose votes are fused"),
+        }
+        for name, (default, description) in params.items():
+            self.declare_parameter(name, default, ParameterDescriptor(description=description))
+        values = [self.get_parameter(n).value for n in params]
+        self.config = FusionNodeConfig(values[0], float(values[1]), tuple(values[2])).validate()
+        mlp, mlp_modalities, labels = None, (), MATERIALS
+        if self.config.fusion_checkpoint:
+            payload = load_checkpoint(self.config.fusion_checkpoint, kind="fusion")
+            mlp, mlp_modalities = fusion_from_payload(payload), payload["modalities"]
+            labels = payload["labels"]
+        self.fuser = EpisodeFuser(labels, grace_s=self.config.grace_s, mlp=mlp, mlp_modalities=mlp_modalities)
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+        self.publisher = self.create_publisher(MaterialDecision, "fusion/decision", QOS)
+        self.vote_subscriptions = [
+            self.create_subscription(MaterialVote, f"classify/{m}/votes", self.on_vote, QOS)
+            for m in self.config.modalities]
+        self.episode_subscription = self.create_subscription(
+            EpisodeEvent, "cell/episode", self.on_episode, QOS)
+        self.timer = self.create_timer(0.1, self.publish_due)
+        self.get_logger().info(f"fusing {list(self.config.modalities)} by "
+                               f"{'feature MLP' if mlp else 'mean probability'}")
+
+    def on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
+        """Let grace_s change live; the checkpoint and modalities are fixed at start."""
+        for parameter in parameters:
+            if parameter.name != "grace_s":
+                return SetParametersResult(successful=False, reason=f"{parameter.name} is read at start only")
+            if float(parameter.value) < 0:
+                return SetParametersResult(successful=False, reason="grace_s must be >= 0")
+        for parameter in parameters:
+            self.fuser.grace_s = float(parameter.value)
+        return SetParametersResult(successful=True)
+
+    def now_s(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def on_vote(self, msg: MaterialVote) -> None:
+        try:
+            self.fuser.add_vote(msg.episode_id, conversions.msg_to_vote(msg))
+        except ValueError as error:
+            self.get_logger().warning(f"ignoring a vote of {msg.episode_id}: {error}")
+        self.publish_due()
+
+    def on_episode(self, msg: EpisodeEvent) -> None:
+        if msg.event == EpisodeEvent.END:
+            counts = {"vision": msg.n_vision, "touch": msg.n_touch, "audio": msg.n_audio}
+            self.fuser.end(msg.episode_id, {m: counts[m] for m in self.config.modalities}, self.now_s())
+            self.publish_due()
+        elif msg.event == EpisodeEvent.ABORT:
+            self.fuser.abort(msg.episode_id)
+
+    def publish_due(self) -> None:
+        for episode_id in self.fuser.due(self.now_s()):
+            try:
+                decision = self.fuser.decide(episode_id)
+            except Exception:  # noqa: BLE001 - one bad episode must not stop the node
+                self.get_logger().error(f"cannot fuse {episode_id}:\n{traceback.format_exc()}")
+                continue
+            if decision is None:
+                self.get_logger().warning(f"episode {episode_id} ended without votes")
+                continue
+            self.publisher.publish(conversions.decision_to_msg(decision, self.get_clock().now().to_msg()))
+            self.get_logger().info(f"{episode_id}: {decision.predicted} ({decision.method})")
+
+
+class FusionStartError(RuntimeError):
+    """The fusion node cannot start (bad parameters or fusion checkpoint)."""
+
+
+def make_node() -> FusionNode:
+    try:
+        return FusionNode()
+    except (CheckpointError, ValueError) as error:
+        raise FusionStartError(str(error)) from error
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = make_node()
+        rclpy.spin(node)
+    except FusionStartError as error:
+        rclpy.logging.get_logger("fusion").fatal(f"refusing to start: {error}")
+        return 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,85 @@
+"""Graph test: samples in, votes and a fused decision out; ground truth never subscribed."""
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from classify_synth import synthetic_image, tiny_preprocess, write_synthetic_bag
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from vamat_classify.bags import read_bag
+from vamat_classify.checkpoint import save_checkpoint
+from vamat_classify.core.dataset import object_materials, split_by_object
+from vamat_classify.core.experiment import train_classifier
+from vamat_classify.core.training import recipe
+from vamat_msgs.msg import EpisodeEvent, MaterialDecision, MaterialVote, Sample
+from vamat_sensors import conversions
+
+QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+@pytest.fixture(scope="module")
+def vision_checkpoint(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    folder = tmp_path_factory.mktemp("graph")
+    write_synthetic_bag(folder / "bag", objects_per_material=3, samples_per_modality=2, seed=2)
+    vision = read_bag(folder / "bag")["vision"]
+    split = split_by_object(object_materials([vision]), n_splits=3, seed=0)
+    config = recipe("vision", epochs=1, batch_size=8)
+    trained = train_classifier(vision, split, config, tiny_preprocess("vision"))
+    return save_checkpoint(folder / "vision.pt", "classifier", **trained.payload)
+
+
+def wait_exit(node, timeout_s: float) -> int | None:
+    deadline = time.monotonic() + timeout_s
+    while node.alive() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return node.process.poll()
+
+
+@pytest.mark.graph
+def test_classifier_refuses_to_start_without_a_checkpoint(start_node) -> None:
+    node = start_node("vamat_classify", "touch_classifier")
+    assert wait_exit(node, 60.0) not in (None, 0), node.log()
+    assert "scripts/train.py" in node.log()
+
+
+@pytest.mark.graph
+def test_samples_become_votes_and_a_decision(start_node, ros_client, vision_checkpoint: Path) -> None:
+    classifier = start_node("vamat_classify", "vision_classifier",
+                            params={"checkpoint": str(vision_checkpoint)})
+    fusion = start_node("vamat_classify", "fusion", params={"grace_s": 20.0})
+    votes = ros_client.subscribe(MaterialVote, "/classify/vision/votes", QOS)
+    decisions = ros_client.subscribe(MaterialDecision, "/fusion/decision", QOS)
+    samples = ros_client.node.create_publisher(Sample, "/cell/samples/vision", QOS)
+    episodes = ros_client.node.create_publisher(EpisodeEvent, "/cell/episode", QOS)
+    def connected() -> bool:
+        return (samples.get_subscription_count() >= 1 and episodes.get_subscription_count() >= 1
+                and ros_client.node.count_publishers("/fusion/decision") >= 1
+                and ros_client.node.count_publishers("/classify/vision/votes") >= 1)
+
+    ros_client.wait_for(connected, 60.0, f"classify nodes\n{classifier.log()}\n{fusion.log()}")
+    time.sleep(0.5)  # let the reverse (vote, decision) subscriptions match too
+    rng = np.random.default_rng(0)
+    episodes.publish(EpisodeEvent(episode_id="ep1", object_id="o1", strategy="random",
+                                  event=EpisodeEvent.START))
+    for index in range(3):
+        sample = Sample(episode_id="ep1", index=index, modality="vision", strategy="random")
+        sample.image = conversions.image_to_msg(synthetic_image(2, rng), "rgb8")
+        samples.publish(sample)
+    episodes.publish(EpisodeEvent(episode_id="ep1", object_id="o1", strategy="random",
+                                  event=EpisodeEvent.END, n_vision=3))
+    ros_client.wait_for(lambda: len(votes) == 3 and len(decisions) == 1, 60.0,
+                        f"votes and a decision\n{classifier.log()}\n{fusion.log()}")
+    assert sorted(v.sample_index for v in votes) == [0, 1, 2]
+    for vote in votes:
+        assert vote.episode_id == "ep1" and vote.modality == "vision" and len(vote.embedding) == 512
+        assert np.isclose(sum(vote.probabilities), 1.0, atol=1e-4) and vote.predicted in vote.labels
+    decision = decisions[0]
+    assert decision.episode_id == "ep1" and decision.method == "mean_probability"
+    assert list(decision.modalities) == ["vision"] and list(decision.samples_used) == [3]
+    assert decision.predicted in decision.labels
+    for name in ("vision_classifier", "fusion"):
+        topics = [topic for topic, _ in ros_client.node.get_subscriber_names_and_types_by_node(name, "/")]
+        assert topics and not any(topic.endswith("scene/ground_truth") for topic in topics), topics
+    assert ros_client.node.count_subscribers("/scene/ground_truth") == 0
