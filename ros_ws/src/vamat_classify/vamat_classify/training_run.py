@@ -1,0 +1,173 @@
+"""Train the modality classifiers (and the fusion MLP) of one run from recorded cell bags.
+
+Used by ``scripts/train.py`` and by the cell's main job. Every modality shares one split by
+object (stratified grouped k-fold), so no test object is ever seen in training. Writes into the
+run folder: ``config.json``, ``<modality>/{checkpoint.pt, curves.csv, curves.png, metrics.json}``,
+``fusion/...`` and ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+from tqdm import tqdm
+
+from vamat_classify.bags import load_bags
+from vamat_classify.checkpoint import save_checkpoint
+from vamat_classify.core.classifier import MaterialClassifier
+from vamat_classify.core.dataset import ObjectSplit, object_materials, split_by_object
+from vamat_classify.core.experiment import train_classifier, train_fusion_payload
+from vamat_classify.core.fusion import FusionConfig
+from vamat_classify.core.plots import plot_learning_curves, write_curves_csv
+from vamat_classify.core.preprocess import PreprocessConfig
+from vamat_classify.core.training import recipe
+
+LOGGER = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class TrainingOptions:
+    """Everything that decides a training run (the flags of scripts/train.py)."""
+
+    bags: tuple[Path, ...]  # rosbag2 MCAP bag folders of the cell
+    modalities: tuple[str, ...] = ("vision", "touch", "audio")
+    backbone: str = "resnet18"  # resnet18, densenet121 or efficientnet_b0
+    input_size: str = "224"  # "224": 256 -> centre crop 224; "cpu": 128 -> 112 (64 mel bands)
+    strategy: str = "all"  # train on the samples of one sampling strategy only, or all
+    epochs: int = 20  # maximum epochs per modality
+    batch_size: int = 16
+    lr: float | None = None  # None: the recipe's learning rate
+    seed: int = 0  # seeds the split, the weights and the loaders
+    n_splits: int = 5  # folds of the object split
+    fold: int = 0  # the test fold; the next one validates
+    hold_out_test: bool = True  # False: the test fold trains too (the cell tests on other objects)
+    imagenet_weights: Path | None = None  # local ImageNet state dict; None: from scratch
+    fusion: bool = False  # also train the feature-fusion MLP
+    fusion_epochs: int = 60
+    device: str = "cpu"
+    cache_dir: Path = Path("runs/cache")  # extracted bag samples, keyed by bag content
+
+    def as_dict(self) -> dict:
+        return {
+            key: [str(b) for b in value]
+            if key == "bags"
+            else (str(value) if isinstance(value, Path) else value)
+            for key, value in dataclasses.asdict(self).items()
+        }
+
+
+def make_split(materials: dict[str, str], options: TrainingOptions) -> ObjectSplit:
+    split = split_by_object(materials, n_splits=options.n_splits, fold=options.fold, seed=options.seed)
+    if options.hold_out_test:
+        return split
+    return dataclasses.replace(
+        split, train_objects=tuple(sorted(split.train_objects + split.test_objects)), test_objects=()
+    )
+
+
+def train_models(options: TrainingOptions, run: Path) -> dict:
+    """Train every requested model into ``run``; return the run's summary."""
+    run.mkdir(parents=True, exist_ok=True)
+    (run / "config.json").write_text(json.dumps(options.as_dict(), indent=2))
+    strategy = None if options.strategy == "all" else options.strategy
+    datasets = {
+        m: d.select(strategy=strategy) for m, d in load_bags(list(options.bags), options.cache_dir).items()
+    }
+    split = make_split(object_materials([datasets[m] for m in options.modalities]), options)
+    initialisation = (
+        f"ImageNet weights from {options.imagenet_weights}" if options.imagenet_weights else "from scratch"
+    )
+    LOGGER.info(
+        "split: %d train, %d val, %d test objects; backbones start %s",
+        len(split.train_objects),
+        len(split.val_objects),
+        len(split.test_objects),
+        initialisation,
+    )
+    summary: dict = {
+        "run": str(run),
+        "initialisation": initialisation,
+        "split": split.as_dict(),
+        "models": {},
+    }
+    classifiers = {}
+    for modality in options.modalities:
+        payload = train_modality(options, datasets[modality], split, modality, strategy, run / modality)
+        metrics = {k: v for k, v in payload["metrics"].items() if k != "history"}
+        summary["models"][modality] = metrics | {"checkpoint": str(run / modality / "checkpoint.pt")}
+        classifiers[modality] = MaterialClassifier.from_checkpoint(payload, options.device)
+    if options.fusion:
+        payload = train_fusion_payload(
+            classifiers,
+            datasets,
+            split,
+            FusionConfig(epochs=options.fusion_epochs, seed=options.seed),
+            strategy,
+        )
+        save_checkpoint(run / "fusion" / "checkpoint.pt", "fusion", **payload)
+        write_outputs(payload["metrics"], "feature fusion MLP", run / "fusion")
+        summary["models"]["fusion"] = {k: v for k, v in payload["metrics"].items() if k != "history"} | {
+            "checkpoint": str(run / "fusion" / "checkpoint.pt")
+        }
+    (run / "summary.json").write_text(json.dumps(summary, indent=2))
+    LOGGER.info("wrote %s", run)
+    return summary
+
+
+def train_modality(
+    options: TrainingOptions,
+    data: object,
+    split: ObjectSplit,
+    modality: str,
+    strategy: str | None,
+    folder: Path,
+) -> dict:
+    """Train one modality's classifier with its recipe, with a progress bar; save its outputs."""
+    overrides = {
+        "backbone": options.backbone,
+        "epochs": options.epochs,
+        "batch_size": options.batch_size,
+        "seed": options.seed,
+    } | ({"lr": options.lr} if options.lr else {})
+    config = recipe(modality, **overrides)
+    with tqdm(total=config.epochs, desc=f"{modality} {options.backbone}", unit="epoch") as bar:
+
+        def progress(stats) -> None:
+            bar.update(1)
+            bar.set_postfix(loss=f"{stats.train_loss:.3f}", val_acc=f"{stats.val_accuracy:.3f}")
+
+        trained = train_classifier(
+            data,
+            split,
+            config,
+            PreprocessConfig.for_size(modality, options.input_size),
+            imagenet_weights=options.imagenet_weights,
+            strategy=strategy,
+            device=options.device,
+            on_epoch=progress,
+        )
+    save_checkpoint(folder / "checkpoint.pt", "classifier", **trained.payload)
+    write_outputs(
+        trained.payload["metrics"], f"{modality} ({options.backbone}, {options.strategy} sampling)", folder
+    )
+    LOGGER.info(
+        "%s: test accuracy %s, %.1f s training",
+        modality,
+        trained.payload["metrics"].get("test_accuracy"),
+        trained.payload["metrics"]["train_time_s"],
+    )
+    return trained.payload
+
+
+def write_outputs(metrics: dict, title: str, folder: Path) -> None:
+    """Write a model's learning curves (CSV, PNG) and metrics (JSON) beside its checkpoint."""
+    folder.mkdir(parents=True, exist_ok=True)
+    write_curves_csv(metrics["history"], folder / "curves.csv")
+    plot_learning_curves(metrics["history"], title, folder / "curves.png")
+    (folder / "metrics.json").write_text(
+        json.dumps({k: v for k, v in metrics.items() if k != "history"}, indent=2)
+    )
