@@ -1,0 +1,66 @@
+"""Validate a contact request against an object's surface: where, in which direction, how hard.
+
+Shared by the contact simulators (tactile probe, impact strike) so that both answer bad input
+the same way: a point off the surface, NaN, a direction that leaves the surface, a force out of
+the sensor's range. Every rejection is a :class:`ProbeError` whose message says why.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+#: Directions shorter than this are "zero": the contact then follows the inward surface normal.
+ZERO_DIRECTION = 1e-9
+
+
+class ProbeError(ValueError):
+    """A contact request cannot be served; the message is the reason for the caller."""
+
+
+@dataclass(frozen=True)
+class ValidatedProbe:
+    """A contact request on the surface, in the object frame (metres, newtons)."""
+
+    point_m: np.ndarray  # (3,) closest surface point to the requested one
+    direction: np.ndarray  # (3,) unit approach direction, into the surface
+    normal: np.ndarray  # (3,) unit outward surface normal at the point
+    force_n: float  # requested force, in (0, max_force_n]
+    distance_m: float  # how far the requested point was from the surface
+
+
+def validate_probe(mesh: trimesh.Trimesh, point_m: np.ndarray, direction: np.ndarray, force_n: float,
+                   max_force_n: float, tolerance_m: float) -> ValidatedProbe:
+    """Check a contact request and snap it onto the surface, or raise ProbeError with the reason.
+
+    The point must lie within ``tolerance_m`` of the surface; a zero direction means "along the
+    inward normal"; any other direction must point into the surface (negative dot product with
+    the outward normal) and is normalised.
+    """
+    point = np.asarray(point_m, dtype=np.float64).reshape(-1)
+    approach = np.asarray(direction, dtype=np.float64).reshape(-1)
+    if point.shape != (3,) or approach.shape != (3,):
+        raise ProbeError("point and direction must have three components")
+    if not (np.all(np.isfinite(point)) and np.all(np.isfinite(approach)) and np.isfinite(force_n)):
+        raise ProbeError("point, direction and force must be finite numbers (got NaN or infinity)")
+    if force_n <= 0.0:
+        raise ProbeError(f"force must be positive, got {force_n:g} N")
+    if force_n > max_force_n:
+        raise ProbeError(f"force {force_n:g} N exceeds the sensor's range of {max_force_n:g} N")
+    closest, distance, triangle = trimesh.proximity.closest_point(mesh, point[None, :])
+    distance_m = float(distance[0])
+    if distance_m > tolerance_m:
+        raise ProbeError(f"point is {distance_m * 1e3:.2f} mm from the surface "
+                         f"(tolerance {tolerance_m * 1e3:.2f} mm)")
+    normal = np.asarray(mesh.face_normals[int(triangle[0])], dtype=np.float64)
+    length = float(np.linalg.norm(approach))
+    if length < ZERO_DIRECTION:
+        approach = -normal
+    else:
+        approach = approach / length
+        if float(approach @ normal) >= 0.0:
+            raise ProbeError("direction points away from the surface (it must go into the object)")
+    return ValidatedProbe(point_m=closest[0], direction=approach, normal=normal, force_n=float(force_n),
+                          distance_m=distance_m)

@@ -1,0 +1,201 @@
+"""The simulated impact microphone: strikes the current object where it is asked to and records it.
+
+A real rig (a solenoid striker and a microphone) can replace this node: it serves
+``impact_audio/probe`` and publishes every clip on ``impact_audio/audio``. The modes of each
+object are computed in the background when ``scene/object`` announces it (cached on disk), so
+the node keeps answering while an analysis runs.
+"""
+
+from __future__ import annotations
+
+import traceback
+from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import TimeoutError as FutureTimeout
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_system_default
+from rclpy.service_introspection import ServiceIntrospectionState
+from std_msgs.msg import Header
+
+from vamat_msgs.msg import AudioClip, ObjectInfo
+from vamat_msgs.srv import ImpactProbe
+from vamat_sensors import conversions
+from vamat_sensors.core.impact_sound import StrikeConfig, synthesize_strike
+from vamat_sensors.core.modal_analysis import ModalAnalysisError, ModalCache, ModalModel
+from vamat_sensors.core.object_library import load_object_set
+from vamat_sensors.core.probe_request import ProbeError, validate_probe
+from vamat_sensors.core.scene_object import SceneObject, wrong_object
+
+#: Every parameter: name -> (default, description). Defaults also live in config/impact_audio.yaml.
+PARAMETERS: dict[str, tuple[object, str]] = {
+    "object_set": ("study63", "object set name or manifest path; must match the scene node's"),
+    "resolution": (24, "voxels along the object's longest extent for the modal analysis"),
+    "max_dofs": (12000, "coarsen bulky objects to at most this many FEM DOFs (0: never)"),
+    "n_modes": (40, "elastic modes computed per object (those in 20 Hz - 20 kHz are kept)"),
+    "duration_s": (2.0, "clip length, s"),
+    "sample_rate_hz": (44100, "microphone sample rate, Hz"),
+    "snr_db": (40.0, "clip RMS over microphone-noise RMS, dB"),
+    "max_force_n": (100.0, "largest peak force a strike may ask for, N"),
+    "surface_tolerance_m": (0.001, "how far a struck point may lie from the surface, m"),
+    "cache_dir": ("", "where modes are cached; empty: $VAMAT_CACHE_DIR/modal or ~/.cache/vamat/modal"),
+    "analysis_wait_s": (20.0, "how long a strike waits for a running modal analysis before refusing, s"),
+    "frame_id": ("microphone", "frame id of the published clips"),
+}
+
+
+@dataclass(frozen=True)
+class ImpactAudioNodeConfig:
+    """What the impact-audio node is started with (read-only at run time)."""
+
+    object_set: str  # name or manifest path, passed to load_object_set
+    resolution: int  # voxels along the longest extent
+    max_dofs: int  # DOF budget per object (0: none)
+    n_modes: int  # elastic modes per object
+    strike: StrikeConfig  # how clips are rendered
+    max_force_n: float  # forces in (0, max_force_n] are accepted
+    surface_tolerance_m: float  # largest accepted distance of a struck point from the surface
+    cache_dir: Path | None  # modal cache directory, None for the default
+    analysis_wait_s: float  # bound on a strike's wait for the modes
+    frame_id: str  # frame id of the clips
+
+    def __post_init__(self) -> None:
+        if not (self.object_set and self.frame_id):
+            raise ValueError("object_set and frame_id must not be empty")
+        if self.resolution < 2 or self.n_modes < 1 or self.max_dofs < 0:
+            raise ValueError("resolution must be >= 2, n_modes >= 1 and max_dofs >= 0")
+        if not (self.max_force_n > 0 and self.surface_tolerance_m > 0 and self.analysis_wait_s >= 0):
+            raise ValueError("max_force_n and surface_tolerance_m must be positive, analysis_wait_s >= 0")
+        self.strike.validate()
+
+
+class ImpactAudioNode(Node):
+    """Serves ``impact_audio/probe`` and publishes every clip on ``impact_audio/audio``."""
+
+    def __init__(self) -> None:
+        super().__init__("impact_audio")
+        for name, (default, description) in PARAMETERS.items():
+            descriptor = ParameterDescriptor(description=description, read_only=True)
+            self.declare_parameter(name, default, descriptor)
+        value = {name: self.get_parameter(name).value for name in PARAMETERS}
+        self.config = ImpactAudioNodeConfig(
+            object_set=value["object_set"], resolution=value["resolution"], max_dofs=value["max_dofs"],
+            n_modes=value["n_modes"],
+            strike=StrikeConfig(sample_rate_hz=value["sample_rate_hz"], duration_s=value["duration_s"],
+                                snr_db=value["snr_db"]),
+            max_force_n=value["max_force_n"], surface_tolerance_m=value["surface_tolerance_m"],
+            cache_dir=Path(value["cache_dir"]).expanduser() if value["cache_dir"] else None,
+            analysis_wait_s=value["analysis_wait_s"], frame_id=value["frame_id"])
+        self._objects = load_object_set(self.config.object_set)
+        self._cache = ModalCache(self.config.cache_dir)
+        self._analysis = ThreadPoolExecutor(max_workers=1, thread_name_prefix="modal_analysis")
+        self._current: tuple[SceneObject, Future[ModalModel]] | None = None
+
+        self._audio_pub = self.create_publisher(AudioClip, "impact_audio/audio", 10)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.create_subscription(ObjectInfo, "scene/object", self._on_object, latched)
+        self._service = self.create_service(ImpactProbe, "impact_audio/probe", self._on_probe)
+        self._service.configure_introspection(self.get_clock(), qos_profile_system_default,
+                                              ServiceIntrospectionState.CONTENTS)
+        self.get_logger().info(
+            f"impact_audio ready: {len(self._objects)} objects of '{self.config.object_set}', "
+            f"resolution {self.config.resolution}, {self.config.n_modes} modes, modes cached in "
+            f"{self._cache.directory}")
+
+    def _on_object(self, msg: ObjectInfo) -> None:
+        scene_object = self._objects.get(msg.object_id)
+        if scene_object is None:
+            self._current = None
+            self.get_logger().warning(
+                f"scene announced '{msg.object_id}', which is not in object set '{self.config.object_set}'")
+            return
+        if self._current is not None and self._current[0].object_id == msg.object_id:
+            return  # announced again (a late-joining subscriber, a reload): the analysis stands
+        if self._current is not None:
+            self._current[1].cancel()  # the previous object's analysis, unless it already runs
+        future = self._analysis.submit(self._cache.modes, scene_object.mesh, scene_object.physical,
+                                       self.config.resolution, self.config.n_modes,
+                                       max_dofs=self.config.max_dofs)
+        future.add_done_callback(lambda done: self._report_analysis(msg.object_id, done))
+        self._current = (scene_object, future)
+        self.get_logger().info(f"current object: {msg.object_id} ({msg.name}); analysing its modes")
+
+    def _report_analysis(self, object_id: str, future: Future[ModalModel]) -> None:
+        if future.cancelled():
+            return
+        error = future.exception()
+        if error is not None:
+            self.get_logger().error(f"modal analysis of {object_id} failed: {error!r}")
+            return
+        model = future.result()
+        self.get_logger().info(f"{object_id}: {model.n_modes} audible modes, "
+                               f"{model.frequencies_hz.min(initial=0):.0f}-"
+                               f"{model.frequencies_hz.max(initial=0):.0f} Hz")
+
+    def _on_probe(self, request: ImpactProbe.Request, response: ImpactProbe.Response) -> ImpactProbe.Response:
+        try:
+            return self._strike(request, response)
+        except Exception as error:  # a node never dies of a request
+            self.get_logger().error(f"strike failed unexpectedly:\n{traceback.format_exc()}")
+            response.success, response.message = False, f"internal error: {error!r}"
+            return response
+
+    def _strike(self, request: ImpactProbe.Request, response: ImpactProbe.Response) -> ImpactProbe.Response:
+        if self._current is None:
+            return self._refuse(response, "no object loaded (waiting for scene/object)")
+        scene_object, future = self._current
+        if reason := wrong_object(request.object_id, scene_object.object_id):
+            return self._refuse(response, reason)
+        try:
+            probe = validate_probe(scene_object.mesh, conversions.point_to_array(request.point),
+                                   conversions.point_to_array(request.direction), float(request.force_n),
+                                   max_force_n=self.config.max_force_n,
+                                   tolerance_m=self.config.surface_tolerance_m)
+        except ProbeError as error:
+            return self._refuse(response, f"invalid strike: {error}")
+        try:
+            model = future.result(timeout=self.config.analysis_wait_s)
+        except FutureTimeout:
+            return self._refuse(response, f"{scene_object.object_id} is still being analysed; try again")
+        except ModalAnalysisError as error:
+            return self._refuse(response, f"no modes for {scene_object.object_id}: {error}")
+        if model.n_modes == 0:
+            return self._refuse(response, f"{scene_object.object_id} has no mode in the audible band")
+        strike = synthesize_strike(model, scene_object.physical, probe.point_m, probe.direction,
+                                   probe.force_n, self.config.strike, np.random.default_rng(request.seed))
+        header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self.config.frame_id)
+        response.audio = conversions.audio_to_msg(strike.samples, self.config.strike.sample_rate_hz, header)
+        response.success = True
+        response.message = (f"struck {scene_object.object_id} with {probe.force_n:g} N: contact "
+                            f"{strike.contact_duration_s * 1e6:.0f} us, {model.n_modes} modes")
+        self._audio_pub.publish(response.audio)
+        return response
+
+    def _refuse(self, response: ImpactProbe.Response, reason: str) -> ImpactProbe.Response:
+        response.success, response.message = False, reason
+        self.get_logger().warning(f"strike refused: {reason}")
+        return response
+
+    def destroy_node(self) -> None:
+        self._analysis.shutdown(wait=False, cancel_futures=True)
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = ImpactAudioNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
