@@ -7,6 +7,7 @@ executor, and the call waits on its future with a time-out, so it cannot deadloc
 
 from __future__ import annotations
 
+import functools
 import threading
 import traceback
 from dataclasses import dataclass
@@ -36,6 +37,7 @@ from vamat_attention.core.planner import (
 from vamat_msgs.msg import InterestPoints, ObjectInfo, Viewpoints
 from vamat_msgs.srv import CaptureView, PlanSampling
 from vamat_sensors import conversions as sensor_conversions
+from vamat_sensors.core.scene_object import wrong_object
 
 #: Every parameter: name -> (default, description). Defaults also live in config/attention.yaml.
 PARAMETERS: dict[str, tuple[object, str]] = {
@@ -130,8 +132,10 @@ class AttentionNode(Node):
         if current is None:
             raise PlanningError("no object loaded (waiting for scene/object)")
         object_id, mesh = current
+        if reason := wrong_object(request.object_id, object_id):
+            raise PlanningError(reason)
         plan = self._planner.plan(request.strategy, mesh, int(request.n_views), int(request.n_points),
-                                  int(request.seed), self._capture)
+                                  int(request.seed), functools.partial(self._capture, object_id))
         header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self.config.frame_id)
         response.interest_points = conversions.interest_points_msg(plan, header, request.episode_id)
         response.viewpoints = conversions.viewpoints_msg(plan, header, request.episode_id)
@@ -143,12 +147,13 @@ class AttentionNode(Node):
         self._publish(plan, header, response, bounding_radius(mesh))
         return response
 
-    def _capture(self, pose: np.ndarray, seed: int) -> Capture:
+    def _capture(self, object_id: str, pose: np.ndarray, seed: int) -> Capture:
         """Call camera/capture and wait for the answer without spinning (another thread does)."""
         timeout = self.config.capture_timeout_s
         if not self._camera.wait_for_service(timeout_sec=timeout):
             raise PlanningError(f"camera service {self.config.camera_service} is not available")
-        request = CaptureView.Request(camera_pose=sensor_conversions.matrix_to_pose(pose), seed=seed)
+        request = CaptureView.Request(camera_pose=sensor_conversions.matrix_to_pose(pose), seed=seed,
+                                      object_id=object_id)
         done = threading.Event()
         future = self._camera.call_async(request)
         future.add_done_callback(lambda _: done.set())

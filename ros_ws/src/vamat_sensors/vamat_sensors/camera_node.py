@@ -25,7 +25,7 @@ from vamat_sensors import camera_conversions, conversions
 from vamat_sensors.core.camera_model import CameraPoseError
 from vamat_sensors.core.object_library import load_object_set
 from vamat_sensors.core.renderer import Renderer, RendererConfig
-from vamat_sensors.core.scene_object import SceneObject
+from vamat_sensors.core.scene_object import SceneObject, wrong_object
 
 #: Every parameter: name -> (default, description). Defaults also live in config/camera.yaml.
 PARAMETERS: dict[str, tuple[object, str]] = {
@@ -118,6 +118,10 @@ class CameraNode(Node):
             response.message = (f"object '{self._announced}' is not in object set '{self.config.object_set}'"
                                 if self._announced else "no object loaded (waiting for scene/object)")
             self.get_logger().warning(f"capture refused: {response.message}")
+            return response
+        if reason := wrong_object(request.object_id, self._current.object_id):
+            response.success, response.message = False, reason
+            self.get_logger().warning(f"capture refused: {reason}")
             return response
         try:
             pose = camera_conversions.requested_camera_pose(request.camera_pose)

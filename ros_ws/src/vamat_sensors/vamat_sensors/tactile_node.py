@@ -25,7 +25,7 @@ from vamat_sensors import conversions
 from vamat_sensors.core.gel import GelConfig
 from vamat_sensors.core.object_library import load_object_set
 from vamat_sensors.core.probe_request import ProbeError, validate_probe
-from vamat_sensors.core.scene_object import SceneObject
+from vamat_sensors.core.scene_object import SceneObject, wrong_object
 from vamat_sensors.core.tactile import TactileConfig, TactileSensor
 from vamat_sensors.core.tactile_shading import ShadingConfig
 
@@ -120,6 +120,8 @@ class TactileNode(Node):
         current = self._current
         if current is None:
             return self._refuse(response, "no object loaded (waiting for scene/object)")
+        if reason := wrong_object(request.object_id, current.object_id):
+            return self._refuse(response, reason)
         try:
             probe = validate_probe(current.mesh, conversions.point_to_array(request.point),
                                    conversions.point_to_array(request.direction), float(request.force_n),
