@@ -22,7 +22,7 @@ from pathlib import Path
 import yaml
 
 from vamat_cell.core.cell_config import CellConfigError, apply_settings, load_cell_config, select_nodes
-from vamat_cell.core.cell_plan import CellPlan, plan_cell
+from vamat_cell.core.cell_plan import CellPlan, NodeLaunch, plan_cell
 from vamat_cell.core.domain import claim_domain, isolated_environment
 from vamat_cell.core.process_supervisor import (
     ConsoleSink,
@@ -89,10 +89,13 @@ def run(plan: CellPlan, domain_id: int, stop: threading.Event, serve: bool = Fal
     logger.info("run %s in ROS domain %d; logs in %s", plan.run_id, domain_id, logs)
     code: int | None = None
     try:
-        for node in plan.nodes:
-            if not node.external:
-                supervisor.start(node)
-        code = wait_until_up(plan, supervisor, domain_id, stop)
+        # The node that ends the run (the orchestrator) starts once every other node is up,
+        # so that its first episode finds the services, the classifiers' models and the recorder.
+        workers = [node for node in plan.nodes if not node.exit_stops_cell]
+        drivers = [node for node in plan.nodes if node.exit_stops_cell]
+        code = start_and_wait(plan, workers, supervisor, domain_id, stop)
+        if code is None and drivers:
+            code = start_and_wait(plan, drivers, supervisor, domain_id, stop)
         if code is None:
             what = "serving until Ctrl-C (no episodes)" if serve else "running until its work ends or Ctrl-C"
             logger.info("cell up: %d nodes in ROS domain %d, %s", len(plan.nodes), domain_id, what)
@@ -132,13 +135,21 @@ def handle_exit(node_exit: NodeExit) -> int | None:
     return EXIT_FAILED
 
 
-def wait_until_up(plan: CellPlan, supervisor: ProcessSupervisor, domain_id: int,
+def start_and_wait(plan: CellPlan, nodes: list[NodeLaunch], supervisor: ProcessSupervisor, domain_id: int,
+                   stop: threading.Event) -> int | None:
+    """Start ``nodes`` (not the external ones) and wait until they serve what they must."""
+    for node in nodes:
+        if not node.external:
+            supervisor.start(node)
+    return wait_until_up(plan, nodes, supervisor, domain_id, stop)
+
+
+def wait_until_up(plan: CellPlan, nodes: list[NodeLaunch], supervisor: ProcessSupervisor, domain_id: int,
                   stop: threading.Event) -> int | None:
-    """Wait for every awaited service and topic; return None when up, else the cell's exit code."""
-    owners = {node.name: f"node '{node.name}'" + (" (external)" if node.external else "")
-              for node in plan.nodes}
-    awaited = [(f"service {name}", owners[node.name]) for node in plan.nodes for name in node.services]
-    awaited += [(f"topic {name}", owners[node.name]) for node in plan.nodes for name in node.topics]
+    """Wait for the services and topics of ``nodes``; return None when up, else the cell's exit code."""
+    owners = {node.name: f"node '{node.name}'" + (" (external)" if node.external else "") for node in nodes}
+    awaited = [(f"service {name}", owners[node.name]) for node in nodes for name in node.services]
+    awaited += [(f"topic {name}", owners[node.name]) for node in nodes for name in node.topics]
     if not awaited:
         return None
     exited: list[str] = []

@@ -47,6 +47,7 @@ class OrchestratorConfig:
     retry_delay_s: float
     wait_for_decision: bool
     decision_timeout_s: float
+    wait_for_subscribers_s: float
 
     def validate(self) -> None:
         if self.max_attempts < 1 or self.retry_delay_s < 0:
@@ -84,6 +85,7 @@ class OrchestratorNode(Node):
             "attention_views": 4, "attention_points": 4, "random_views": 6, "random_points": 6,
             "run_seed": 0, "touch_force_n": 10.0, "strike_force_n": 5.0, "service_timeout_s": 60.0,
             "max_attempts": 3, "retry_delay_s": 1.0, "wait_for_decision": True, "decision_timeout_s": 60.0,
+            "wait_for_subscribers_s": 10.0,
         }
         for name, kind in declared.items():
             self.declare_parameter(name, kind)
@@ -100,6 +102,7 @@ class OrchestratorNode(Node):
             max_attempts=value["max_attempts"], retry_delay_s=value["retry_delay_s"],
             wait_for_decision=value["wait_for_decision"],
             decision_timeout_s=value["decision_timeout_s"],
+            wait_for_subscribers_s=value["wait_for_subscribers_s"],
         )
         config.validate()
         return config
@@ -118,12 +121,24 @@ class OrchestratorNode(Node):
             return 2
         episodes = plan_episodes(object_ids, list(self.config.strategies), self.config.counts,
                                  self.config.run_seed)
+        self._wait_for_subscribers()
         for number, spec in enumerate(episodes, start=1):
             self.get_logger().info(f"episode {number}/{len(episodes)}: {spec.episode_id}")
             self.summary.append((spec, self._run_episode(spec)))
         aborted = sum(1 for _, outcome in self.summary if outcome.startswith("aborted"))
         self.get_logger().info(f"run finished: {len(episodes) - aborted} episodes ended, {aborted} aborted")
         return 0
+
+    def _wait_for_subscribers(self) -> None:
+        """Give the recorder time to discover the episode and sample topics before the first episode."""
+        publishers = [self._episode_pub, *self._sample_pubs.values()]
+        deadline = time.monotonic() + self.config.wait_for_subscribers_s
+        while any(p.get_subscription_count() == 0 for p in publishers):
+            if time.monotonic() > deadline:
+                unheard = [p.topic_name for p in publishers if p.get_subscription_count() == 0]
+                self.get_logger().warning(f"starting without subscribers on {unheard}")
+                return
+            time.sleep(0.05)
 
     def _run_episode(self, spec: EpisodeSpec) -> str:
         counts = dict.fromkeys(MODALITIES, 0)
@@ -132,7 +147,7 @@ class OrchestratorNode(Node):
             self._call("scene/load_object", LoadObject.Request(object_id=spec.object_id))
             plan = self._call("attention/plan", PlanSampling.Request(
                 episode_id=spec.episode_id, strategy=spec.strategy, n_views=spec.counts.n_views,
-                n_points=spec.counts.n_points, seed=spec.seed))
+                n_points=spec.counts.n_points, seed=spec.seed, object_id=spec.object_id))
             self._sense(spec, plan, counts)
         except EpisodeAbortedError as error:
             self.get_logger().warning(f"{spec.episode_id} aborted: {error}")
@@ -147,7 +162,8 @@ class OrchestratorNode(Node):
     def _sense(self, spec: EpisodeSpec, plan: PlanSampling.Response, counts: dict[str, int]) -> None:
         for index, pose in enumerate(plan.viewpoints.poses):
             seed = spec.sample_seed(Sample.MODALITY_VISION, index)
-            view = self._call("camera/capture", CaptureView.Request(camera_pose=pose, seed=seed))
+            view = self._call("camera/capture", CaptureView.Request(camera_pose=pose, seed=seed,
+                                                                    object_id=spec.object_id))
             sample = conversions.vision_sample(spec, index, view.pose.pose, view.color, self._now())
             self._publish_sample(sample)
             counts[Sample.MODALITY_VISION] += 1
@@ -156,14 +172,14 @@ class OrchestratorNode(Node):
             inward = conversions.inward(normal)
             touch = self._call("tactile/probe", TactileProbe.Request(
                 point=point, direction=inward, force_n=self.config.touch_force_n,
-                seed=spec.sample_seed(Sample.MODALITY_TOUCH, index)))
+                seed=spec.sample_seed(Sample.MODALITY_TOUCH, index), object_id=spec.object_id))
             self._publish_sample(conversions.probe_sample(
                 spec, index, Sample.MODALITY_TOUCH, point, inward, self.config.touch_force_n, self._now(),
                 image=touch.image))
             counts[Sample.MODALITY_TOUCH] += 1
             strike = self._call("impact_audio/probe", ImpactProbe.Request(
                 point=point, direction=inward, force_n=self.config.strike_force_n,
-                seed=spec.sample_seed(Sample.MODALITY_AUDIO, index)))
+                seed=spec.sample_seed(Sample.MODALITY_AUDIO, index), object_id=spec.object_id))
             self._publish_sample(conversions.probe_sample(
                 spec, index, Sample.MODALITY_AUDIO, point, inward, self.config.strike_force_n, self._now(),
                 audio=strike.audio))
