@@ -1,0 +1,218 @@
+"""The main job of ``run_cell.py``: explore the object set, learn the materials, report.
+
+1. Split the object set by object (stratified by material, seeded): training and held-out objects.
+2. Unless models trained on that split with these settings exist under ``models/``: run the cell
+   without classifiers on the training objects (attention and random episodes, recorded to a
+   bag), then train one classifier per modality and the fusion MLP from that bag.
+3. Run the whole cell with those models on the held-out objects, recorded to a bag.
+4. Print every episode's decisions against the truth and the accuracy per strategy, and write a
+   Markdown report with confusion matrices and the saliency overlays the attention node saw.
+
+Each step is a real cell run through the launcher (every node its own process) or a training
+run from a bag; nothing is shared in memory between them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+from vamat_cell import launcher
+from vamat_cell.core.run_report import EpisodeResult, episode_results, format_table
+
+logger = logging.getLogger("vamat_cell.main_job")
+
+#: The nodes of the default cell that collect training data (no classifiers, no fusion).
+COLLECTION_NODES = ("recorder", "scene", "camera", "tactile", "impact_audio", "attention", "orchestrator")
+REPLAY_CONFIG = "cell_replay.yaml"  # installed beside the default cell.yaml
+MODEL_FILES = {
+    "vision": "vision/checkpoint.pt",
+    "touch": "touch/checkpoint.pt",
+    "audio": "audio/checkpoint.pt",
+    "fusion": "fusion/checkpoint.pt",
+}
+
+
+@dataclass(frozen=True)
+class JobConfig:
+    """What the main job does; the defaults reproduce the study on study63."""
+
+    object_set: str = "study63"  # packaged object set name or manifest path
+    seed: int = 0  # seeds the split, every episode and the training
+    held_out_fraction_folds: int = 3  # 1 of this many stratified folds of objects is held out
+    objects_per_material: int = 0  # > 0: use only this many objects of each material (quick runs)
+    epochs: int = 12  # training epochs per modality classifier
+    fusion_epochs: int = 60  # epochs of the fusion MLP
+    input_size: str = "cpu"  # "cpu" (112 px, 64 mel bands) or "224" (the seed's input size)
+    models_dir: Path = Path("models")  # trained models, one folder per split and training setting
+    retrain: bool = False  # train again even when matching models exist
+    strategies: tuple[str, ...] = ("attention", "random")
+
+    def models_key(self, train_objects: list[str]) -> str:
+        """Identify the models trained on these objects with these settings."""
+        identity = {
+            "object_set": self.object_set,
+            "objects": sorted(train_objects),
+            "seed": self.seed,
+            "epochs": self.epochs,
+            "fusion_epochs": self.fusion_epochs,
+            "input_size": self.input_size,
+            "strategies": list(self.strategies),
+        }
+        digest = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:12]
+        return f"{Path(self.object_set).stem}-{digest}"
+
+
+@dataclass(frozen=True)
+class JobResult:
+    exit_code: int
+    results: list[EpisodeResult]
+    bag: Path | None
+    report: Path | None
+
+
+def split_objects(config: JobConfig) -> tuple[list[str], list[str]]:
+    """Return (training, held-out) object ids, stratified by material and seeded."""
+    from vamat_classify.core.dataset import split_by_object
+    from vamat_sensors.core.object_library import load_object_set
+
+    materials = {object_id: item.material for object_id, item in load_object_set(config.object_set).items()}
+    if config.objects_per_material > 0:
+        kept: dict[str, int] = {}
+        subset = {}
+        for object_id in sorted(materials):
+            material = materials[object_id]
+            if kept.get(material, 0) < config.objects_per_material:
+                kept[material] = kept.get(material, 0) + 1
+                subset[object_id] = material
+        materials = subset
+    split = split_by_object(materials, n_splits=config.held_out_fraction_folds, fold=0, seed=config.seed)
+    held_out = sorted(split.test_objects)
+    return sorted(set(materials) - set(held_out)), held_out
+
+
+def run_main_job(config: JobConfig, base: launcher.LaunchOptions) -> JobResult:
+    """Collect and train when needed, then evaluate on held-out objects; return what happened."""
+    train_objects, held_out = split_objects(config)
+    logger.info("%d training objects, %d held-out objects", len(train_objects), len(held_out))
+    models = config.models_dir / config.models_key(train_objects)
+    if config.retrain or not all((models / name).exists() for name in MODEL_FILES.values()):
+        code = collect_and_train(config, base, train_objects, models)
+        if code != launcher.EXIT_OK:
+            return JobResult(code, [], None, None)
+    else:
+        logger.info("reusing the models in %s (--retrain trains new ones)", models)
+    return evaluate(config, base, held_out, models)
+
+
+def collect_and_train(
+    config: JobConfig, base: launcher.LaunchOptions, train_objects: list[str], models: Path
+) -> int:
+    """Record training episodes on the training objects, then train every model from the bag."""
+    from vamat_classify.training_run import TrainingOptions, train_models
+
+    options = dataclasses.replace(
+        base,
+        only=COLLECTION_NODES,
+        settings=(
+            *episode_settings(config, train_objects),
+            "orchestrator.wait_for_decision=false",
+            *base.settings,
+        ),
+    )
+    plan = launcher.prepare(options)
+    logger.info("collecting training episodes on %d objects into %s", len(train_objects), plan.bag_path)
+    code = launcher.launch(dataclasses.replace(options, run_id=plan.run_id))
+    if code != launcher.EXIT_OK:
+        logger.error("the collection run failed (exit %d); logs: %s", code, plan.run_path / "logs")
+        return code
+    logger.info("training the classifiers and the fusion MLP into %s", models)
+    train_models(
+        TrainingOptions(
+            bags=(plan.bag_path,),
+            seed=config.seed,
+            epochs=config.epochs,
+            fusion=True,
+            fusion_epochs=config.fusion_epochs,
+            input_size=config.input_size,
+            hold_out_test=False,
+        ),
+        models,
+    )
+    return launcher.EXIT_OK
+
+
+def evaluate(config: JobConfig, base: launcher.LaunchOptions, held_out: list[str], models: Path) -> JobResult:
+    """Run the whole cell with the trained models on the held-out objects and report."""
+    from vamat_cell.report import write_report
+
+    options = dataclasses.replace(
+        base, settings=(*episode_settings(config, held_out), *model_settings(models), *base.settings)
+    )
+    plan = launcher.prepare(options)
+    logger.info("evaluating on %d held-out objects into %s", len(held_out), plan.bag_path)
+    code = launcher.launch(dataclasses.replace(options, run_id=plan.run_id))
+    if not plan.bag_path.exists():
+        return JobResult(code or launcher.EXIT_FAILED, [], None, None)
+    results = episode_results([plan.bag_path])
+    report = write_report(plan.bag_path, results, plan.run_path / "report", models)
+    print(f"\n{format_table(results)}\n\nbag: {plan.bag_path}\nreport: {report}\nmodels: {models}")
+    return JobResult(code, results, plan.bag_path, report)
+
+
+def episode_settings(config: JobConfig, objects: list[str]) -> tuple[str, ...]:
+    """Return the --set overrides that make the cell explore ``objects`` with the job's seed."""
+    return (
+        f"scene.object_set={config.object_set}",
+        f"camera.object_set={config.object_set}",
+        f"tactile.object_set={config.object_set}",
+        f"impact_audio.object_set={config.object_set}",
+        f"orchestrator.object_ids={json.dumps(objects)}",
+        f"orchestrator.strategies={json.dumps(list(config.strategies))}",
+        f"orchestrator.run_seed={config.seed}",
+    )
+
+
+def model_settings(models: Path) -> tuple[str, ...]:
+    """Return the --set overrides that load the models of a models folder into the cell."""
+    checkpoints = tuple(
+        f"{m}_classifier.checkpoint={(models / MODEL_FILES[m]).absolute()}"
+        for m in ("vision", "touch", "audio")
+    )
+    return (*checkpoints, f"fusion.fusion_checkpoint={(models / MODEL_FILES['fusion']).absolute()}")
+
+
+def newest_models(models_dir: Path) -> Path | None:
+    """Return the most recently trained complete models folder under ``models_dir``, if any."""
+    complete = [
+        folder
+        for folder in models_dir.glob("*")
+        if all((folder / name).exists() for name in MODEL_FILES.values())
+    ]
+    return max(complete, key=lambda folder: (folder / MODEL_FILES["fusion"]).stat().st_mtime, default=None)
+
+
+def replay(options: launcher.LaunchOptions, replayed_bag: Path, models: Path | None) -> int:
+    """Run the replay cell, then report its decisions against the replayed bag's ground truth.
+
+    The classifiers use ``models`` unless the caller's own settings name checkpoints.
+    """
+    from vamat_cell.core.bag_reader import BagReadError
+
+    if not replayed_bag.exists():
+        raise launcher.CellConfigError(f"--replay {replayed_bag}: no such bag")
+    settings = (f"bag_player.bag={replayed_bag.absolute()}", *(model_settings(models) if models else ()))
+    options = dataclasses.replace(options, settings=(*settings, *options.settings))
+    plan = launcher.prepare(options)  # fixes the run id, so that the replay's own bag is known
+    code = launcher.launch(dataclasses.replace(options, run_id=plan.run_id))
+    try:
+        results = episode_results([plan.bag_path], ground_truth_bags=[replayed_bag])
+    except BagReadError as error:
+        logger.error("no report: %s", error)
+        return code or launcher.EXIT_FAILED
+    print(f"\nreplay of {replayed_bag}:\n{format_table(results)}\nbag: {plan.bag_path}")
+    return code
