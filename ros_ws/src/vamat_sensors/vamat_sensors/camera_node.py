@@ -6,26 +6,18 @@ and publishes the standard camera topics; nothing downstream knows the images ar
 
 from __future__ import annotations
 
-import traceback
 from dataclasses import dataclass
 
-import rclpy
 from geometry_msgs.msg import PoseStamped
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_system_default
-from rclpy.service_introspection import ServiceIntrospectionState
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
-from vamat_msgs.msg import ObjectInfo
 from vamat_msgs.srv import CaptureView
 from vamat_sensors import camera_conversions, conversions
 from vamat_sensors.core.camera_model import CameraPoseError
-from vamat_sensors.core.object_library import load_object_set
 from vamat_sensors.core.renderer import Renderer, RendererConfig
-from vamat_sensors.core.scene_object import SceneObject, wrong_object
+from vamat_sensors.core.scene_object import SceneObject
+from vamat_sensors.sensor_node import SimulatedSensorNode, spin_node
 
 #: Every parameter: name -> (default, description). Defaults also live in config/camera.yaml.
 PARAMETERS: dict[str, tuple[object, str]] = {
@@ -54,82 +46,37 @@ class CameraNodeConfig:
             raise ValueError("object_set, color_frame_id and depth_frame_id must not be empty")
 
 
-class CameraNode(Node):
+class CameraNode(SimulatedSensorNode):
     """Serves ``camera/capture`` and publishes every capture on the standard camera topics."""
 
     def __init__(self) -> None:
-        super().__init__("camera")
-        for name, (default, description) in PARAMETERS.items():
-            descriptor = ParameterDescriptor(description=description, read_only=True)
-            self.declare_parameter(name, default, descriptor)
-        value = {name: self.get_parameter(name).value for name in PARAMETERS}
+        super().__init__("camera", PARAMETERS)
+        value = self.parameter_values
         self.config = CameraNodeConfig(
             object_set=value["object_set"],
             renderer=RendererConfig(width=value["width"], height=value["height"],
                                     vertical_fov_deg=value["vertical_fov_deg"],
                                     near_m=value["near_m"], far_m=value["far_m"]),
             color_frame_id=value["color_frame_id"], depth_frame_id=value["depth_frame_id"])
-        self._objects = load_object_set(self.config.object_set)
         self._renderer = Renderer(self.config.renderer)
-        self._current: SceneObject | None = None
-        self._announced = ""  # id of the last object scene/object announced
-
         self._color_pub = self.create_publisher(Image, "camera/color/image_raw", 10)
         self._info_pub = self.create_publisher(CameraInfo, "camera/color/camera_info", 10)
         self._depth_pub = self.create_publisher(Image, "camera/depth/image_rect_raw", 10)
         self._pose_pub = self.create_publisher(PoseStamped, "camera/pose", 10)
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.create_subscription(ObjectInfo, "scene/object", self._on_object, latched)
-        self._service = self.create_service(CaptureView, "camera/capture", self._on_capture)
-        self._service.configure_introspection(self.get_clock(), qos_profile_system_default,
-                                              ServiceIntrospectionState.CONTENTS)
+        self.follow_scene(self.config.object_set)
+        self._service = self.serve(CaptureView, "camera/capture", self._capture)
         self.get_logger().info(
-            f"camera ready: {len(self._objects)} objects of '{self.config.object_set}', "
+            f"camera ready: {len(self.objects)} objects of '{self.config.object_set}', "
             f"{self.config.renderer.width}x{self.config.renderer.height}, "
             f"{self.config.renderer.vertical_fov_deg} deg vertical field of view")
 
-    def _on_object(self, msg: ObjectInfo) -> None:
-        self._announced = msg.object_id
-        self._current = self._objects.get(msg.object_id)
-        if self._current is None:
-            self.get_logger().warning(
-                f"scene announced '{msg.object_id}', which is not in object set '{self.config.object_set}'")
-        elif abs(self._current.bounding_radius_m - msg.bounding_radius_m) > 1e-6:
-            self.get_logger().warning(
-                f"'{msg.object_id}' differs from the scene's ({self._current.bounding_radius_m:.4f} m vs "
-                f"{msg.bounding_radius_m:.4f} m bounding radius): do scene and camera load the same set?")
-        else:
-            self.get_logger().info(f"current object: {msg.object_id} ({msg.name})")
-
-    def _on_capture(self, request: CaptureView.Request,
-                    response: CaptureView.Response) -> CaptureView.Response:
-        try:
-            return self._capture(request, response)
-        except Exception as error:  # a node never dies of a request
-            self.get_logger().error(f"capture failed unexpectedly:\n{traceback.format_exc()}")
-            response.success, response.message = False, f"internal error: {error!r}"
-            return response
-
-    def _capture(self, request: CaptureView.Request,
-                 response: CaptureView.Response) -> CaptureView.Response:
-        if self._current is None:
-            response.success = False
-            response.message = (f"object '{self._announced}' is not in object set '{self.config.object_set}'"
-                                if self._announced else "no object loaded (waiting for scene/object)")
-            self.get_logger().warning(f"capture refused: {response.message}")
-            return response
-        if reason := wrong_object(request.object_id, self._current.object_id):
-            response.success, response.message = False, reason
-            self.get_logger().warning(f"capture refused: {reason}")
-            return response
+    def _capture(self, request: CaptureView.Request, response: CaptureView.Response,
+                 current: SceneObject) -> CaptureView.Response:
         try:
             pose = camera_conversions.requested_camera_pose(request.camera_pose)
-            view = self._renderer.render(self._current, pose, int(request.seed))
+            view = self._renderer.render(current, pose, int(request.seed))
         except CameraPoseError as error:
-            response.success, response.message = False, f"invalid camera pose: {error}"
-            self.get_logger().warning(f"capture refused: {response.message}")
-            return response
+            return self.refuse(response, f"invalid camera pose: {error}")
         stamp = self.get_clock().now().to_msg()
         color_header = Header(stamp=stamp, frame_id=self.config.color_frame_id)
         response.color = conversions.image_to_msg(view.color_rgb, "rgb8", color_header)
@@ -139,7 +86,7 @@ class CameraNode(Node):
         response.pose = PoseStamped(header=Header(stamp=stamp, frame_id="object"),
                                     pose=conversions.matrix_to_pose(view.camera_pose))
         response.success = True
-        response.message = f"captured {self._current.object_id}"
+        response.message = f"captured {current.object_id}"
         self._color_pub.publish(response.color)
         self._info_pub.publish(response.camera_info)
         self._depth_pub.publish(response.depth)
@@ -152,14 +99,4 @@ class CameraNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = CameraNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    spin_node(CameraNode, args)

@@ -8,29 +8,22 @@ the node keeps answering while an analysis runs.
 
 from __future__ import annotations
 
-import traceback
 from concurrent.futures import Future, ThreadPoolExecutor
 from concurrent.futures import TimeoutError as FutureTimeout
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_system_default
-from rclpy.service_introspection import ServiceIntrospectionState
 from std_msgs.msg import Header
 
-from vamat_msgs.msg import AudioClip, ObjectInfo
+from vamat_msgs.msg import AudioClip
 from vamat_msgs.srv import ImpactProbe
 from vamat_sensors import conversions
 from vamat_sensors.core.impact_sound import StrikeConfig, synthesize_strike
 from vamat_sensors.core.modal_analysis import ModalAnalysisError, ModalCache, ModalModel
-from vamat_sensors.core.object_library import load_object_set
 from vamat_sensors.core.probe_request import ProbeError, validate_probe
-from vamat_sensors.core.scene_object import SceneObject, wrong_object
+from vamat_sensors.core.scene_object import SceneObject
+from vamat_sensors.sensor_node import SimulatedSensorNode, spin_node
 
 #: Every parameter: name -> (default, description). Defaults also live in config/impact_audio.yaml.
 PARAMETERS: dict[str, tuple[object, str]] = {
@@ -74,15 +67,12 @@ class ImpactAudioNodeConfig:
         self.strike.validate()
 
 
-class ImpactAudioNode(Node):
+class ImpactAudioNode(SimulatedSensorNode):
     """Serves ``impact_audio/probe`` and publishes every clip on ``impact_audio/audio``."""
 
     def __init__(self) -> None:
-        super().__init__("impact_audio")
-        for name, (default, description) in PARAMETERS.items():
-            descriptor = ParameterDescriptor(description=description, read_only=True)
-            self.declare_parameter(name, default, descriptor)
-        value = {name: self.get_parameter(name).value for name in PARAMETERS}
+        super().__init__("impact_audio", PARAMETERS)
+        value = self.parameter_values
         self.config = ImpactAudioNodeConfig(
             object_set=value["object_set"], resolution=value["resolution"], max_dofs=value["max_dofs"],
             n_modes=value["n_modes"],
@@ -91,40 +81,27 @@ class ImpactAudioNode(Node):
             max_force_n=value["max_force_n"], surface_tolerance_m=value["surface_tolerance_m"],
             cache_dir=Path(value["cache_dir"]).expanduser() if value["cache_dir"] else None,
             analysis_wait_s=value["analysis_wait_s"], frame_id=value["frame_id"])
-        self._objects = load_object_set(self.config.object_set)
         self._cache = ModalCache(self.config.cache_dir)
         self._analysis = ThreadPoolExecutor(max_workers=1, thread_name_prefix="modal_analysis")
-        self._current: tuple[SceneObject, Future[ModalModel]] | None = None
-
+        self._modes: dict[str, Future[ModalModel]] = {}  # the current object's analysis, by id
         self._audio_pub = self.create_publisher(AudioClip, "impact_audio/audio", 10)
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.create_subscription(ObjectInfo, "scene/object", self._on_object, latched)
-        self._service = self.create_service(ImpactProbe, "impact_audio/probe", self._on_probe)
-        self._service.configure_introspection(self.get_clock(), qos_profile_system_default,
-                                              ServiceIntrospectionState.CONTENTS)
+        self.follow_scene(self.config.object_set)
+        self._service = self.serve(ImpactProbe, "impact_audio/probe", self._strike)
         self.get_logger().info(
-            f"impact_audio ready: {len(self._objects)} objects of '{self.config.object_set}', "
+            f"impact_audio ready: {len(self.objects)} objects of '{self.config.object_set}', "
             f"resolution {self.config.resolution}, {self.config.n_modes} modes, modes cached in "
             f"{self._cache.directory}")
 
-    def _on_object(self, msg: ObjectInfo) -> None:
-        scene_object = self._objects.get(msg.object_id)
-        if scene_object is None:
-            self._current = None
-            self.get_logger().warning(
-                f"scene announced '{msg.object_id}', which is not in object set '{self.config.object_set}'")
-            return
-        if self._current is not None and self._current[0].object_id == msg.object_id:
-            return  # announced again (a late-joining subscriber, a reload): the analysis stands
-        if self._current is not None:
-            self._current[1].cancel()  # the previous object's analysis, unless it already runs
+    def on_new_object(self, scene_object: SceneObject) -> None:
+        """Analyse the new object's modes in the background (from the cache when known)."""
+        for future in self._modes.values():
+            future.cancel()  # the previous object's analysis, unless it already runs
         future = self._analysis.submit(self._cache.modes, scene_object.mesh, scene_object.physical,
                                        self.config.resolution, self.config.n_modes,
                                        max_dofs=self.config.max_dofs)
-        future.add_done_callback(lambda done: self._report_analysis(msg.object_id, done))
-        self._current = (scene_object, future)
-        self.get_logger().info(f"current object: {msg.object_id} ({msg.name}); analysing its modes")
+        future.add_done_callback(lambda done: self._report_analysis(scene_object.object_id, done))
+        self._modes = {scene_object.object_id: future}
+        self.get_logger().info(f"analysing the modes of {scene_object.object_id}")
 
     def _report_analysis(self, object_id: str, future: Future[ModalModel]) -> None:
         if future.cancelled():
@@ -138,35 +115,24 @@ class ImpactAudioNode(Node):
                                f"{model.frequencies_hz.min(initial=0):.0f}-"
                                f"{model.frequencies_hz.max(initial=0):.0f} Hz")
 
-    def _on_probe(self, request: ImpactProbe.Request, response: ImpactProbe.Response) -> ImpactProbe.Response:
-        try:
-            return self._strike(request, response)
-        except Exception as error:  # a node never dies of a request
-            self.get_logger().error(f"strike failed unexpectedly:\n{traceback.format_exc()}")
-            response.success, response.message = False, f"internal error: {error!r}"
-            return response
-
-    def _strike(self, request: ImpactProbe.Request, response: ImpactProbe.Response) -> ImpactProbe.Response:
-        if self._current is None:
-            return self._refuse(response, "no object loaded (waiting for scene/object)")
-        scene_object, future = self._current
-        if reason := wrong_object(request.object_id, scene_object.object_id):
-            return self._refuse(response, reason)
+    def _strike(self, request: ImpactProbe.Request, response: ImpactProbe.Response,
+                current: SceneObject) -> ImpactProbe.Response:
+        scene_object, future = current, self._modes[current.object_id]
         try:
             probe = validate_probe(scene_object.mesh, conversions.point_to_array(request.point),
                                    conversions.point_to_array(request.direction), float(request.force_n),
                                    max_force_n=self.config.max_force_n,
                                    tolerance_m=self.config.surface_tolerance_m)
         except ProbeError as error:
-            return self._refuse(response, f"invalid strike: {error}")
+            return self.refuse(response, f"invalid strike: {error}")
         try:
             model = future.result(timeout=self.config.analysis_wait_s)
         except FutureTimeout:
-            return self._refuse(response, f"{scene_object.object_id} is still being analysed; try again")
+            return self.refuse(response, f"{scene_object.object_id} is still being analysed; try again")
         except ModalAnalysisError as error:
-            return self._refuse(response, f"no modes for {scene_object.object_id}: {error}")
+            return self.refuse(response, f"no modes for {scene_object.object_id}: {error}")
         if model.n_modes == 0:
-            return self._refuse(response, f"{scene_object.object_id} has no mode in the audible band")
+            return self.refuse(response, f"{scene_object.object_id} has no mode in the audible band")
         strike = synthesize_strike(model, scene_object.physical, probe.point_m, probe.direction,
                                    probe.force_n, self.config.strike, np.random.default_rng(request.seed))
         header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self.config.frame_id)
@@ -177,25 +143,10 @@ class ImpactAudioNode(Node):
         self._audio_pub.publish(response.audio)
         return response
 
-    def _refuse(self, response: ImpactProbe.Response, reason: str) -> ImpactProbe.Response:
-        response.success, response.message = False, reason
-        self.get_logger().warning(f"strike refused: {reason}")
-        return response
-
     def destroy_node(self) -> None:
         self._analysis.shutdown(wait=False, cancel_futures=True)
         super().destroy_node()
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ImpactAudioNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    spin_node(ImpactAudioNode, args)

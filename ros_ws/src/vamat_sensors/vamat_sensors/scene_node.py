@@ -11,11 +11,9 @@ from __future__ import annotations
 import traceback
 from dataclasses import dataclass
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_system_default
+from rclpy.qos import qos_profile_system_default
 from rclpy.service_introspection import ServiceIntrospectionState
 from std_msgs.msg import Header
 
@@ -23,6 +21,7 @@ from vamat_msgs.msg import MaterialLabel, ObjectInfo
 from vamat_msgs.srv import ListObjects, LoadObject
 from vamat_sensors import scene_conversions
 from vamat_sensors.core.object_library import load_object_set
+from vamat_sensors.sensor_node import LATCHED, spin_node
 
 #: Every parameter: name -> (default, description). Defaults also live in config/scene.yaml.
 PARAMETERS: dict[str, tuple[object, str]] = {
@@ -61,10 +60,8 @@ class SceneNode(Node):
             for note in scene_object.repairs:
                 self.get_logger().warning(f"{scene_object.object_id}: mesh repaired: {note}")
 
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self._object_pub = self.create_publisher(ObjectInfo, "scene/object", latched)
-        self._truth_pub = self.create_publisher(MaterialLabel, "scene/ground_truth", latched)
+        self._object_pub = self.create_publisher(ObjectInfo, "scene/object", LATCHED)
+        self._truth_pub = self.create_publisher(MaterialLabel, "scene/ground_truth", LATCHED)
         self._services = [self.create_service(ListObjects, "scene/list_objects", self._on_list),
                           self.create_service(LoadObject, "scene/load_object", self._on_load)]
         for service in self._services:
@@ -113,14 +110,4 @@ class SceneNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SceneNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    spin_node(SceneNode, args)

@@ -7,27 +7,19 @@ are rendered.
 
 from __future__ import annotations
 
-import traceback
 from dataclasses import dataclass
 
-import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_system_default
-from rclpy.service_introspection import ServiceIntrospectionState
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
-from vamat_msgs.msg import ObjectInfo
 from vamat_msgs.srv import TactileProbe
 from vamat_sensors import conversions
 from vamat_sensors.core.gel import GelConfig
-from vamat_sensors.core.object_library import load_object_set
 from vamat_sensors.core.probe_request import ProbeError, validate_probe
-from vamat_sensors.core.scene_object import SceneObject, wrong_object
+from vamat_sensors.core.scene_object import SceneObject
 from vamat_sensors.core.tactile import TactileConfig, TactileSensor
 from vamat_sensors.core.tactile_shading import ShadingConfig
+from vamat_sensors.sensor_node import SimulatedSensorNode, spin_node
 
 #: Every parameter: name -> (default, description). Defaults also live in config/tactile.yaml.
 PARAMETERS: dict[str, tuple[object, str]] = {
@@ -64,15 +56,12 @@ class TactileNodeConfig:
         self.sensor.validate()
 
 
-class TactileNode(Node):
+class TactileNode(SimulatedSensorNode):
     """Serves ``tactile/probe`` and publishes every tactile image on ``tactile/image_raw``."""
 
     def __init__(self) -> None:
-        super().__init__("tactile")
-        for name, (default, description) in PARAMETERS.items():
-            descriptor = ParameterDescriptor(description=description, read_only=True)
-            self.declare_parameter(name, default, descriptor)
-        value = {name: self.get_parameter(name).value for name in PARAMETERS}
+        super().__init__("tactile", PARAMETERS)
+        value = self.parameter_values
         gel = GelConfig(width_px=value["image_width"], height_px=value["image_height"],
                         width_m=value["gel_width_m"], height_m=value["gel_height_m"],
                         stiffness_pa=value["gel_stiffness_pa"], thickness_m=value["gel_thickness_m"],
@@ -82,53 +71,24 @@ class TactileNode(Node):
             sensor=TactileConfig(gel=gel, shading=ShadingConfig(noise_std=value["noise_std"])),
             max_force_n=value["max_force_n"], surface_tolerance_m=value["surface_tolerance_m"],
             frame_id=value["frame_id"])
-        self._objects = load_object_set(self.config.object_set)
         self._sensor = TactileSensor(self.config.sensor)
-        self._current: SceneObject | None = None
-
         self._image_pub = self.create_publisher(Image, "tactile/image_raw", 10)
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.create_subscription(ObjectInfo, "scene/object", self._on_object, latched)
-        self._service = self.create_service(TactileProbe, "tactile/probe", self._on_probe)
-        self._service.configure_introspection(self.get_clock(), qos_profile_system_default,
-                                              ServiceIntrospectionState.CONTENTS)
+        self.follow_scene(self.config.object_set)
+        self._service = self.serve(TactileProbe, "tactile/probe", self._probe)
         self.get_logger().info(
-            f"tactile ready: {len(self._objects)} objects of '{self.config.object_set}', "
+            f"tactile ready: {len(self.objects)} objects of '{self.config.object_set}', "
             f"{gel.width_px}x{gel.height_px} px over {gel.width_m * 1e3:.0f} x {gel.height_m * 1e3:.0f} mm, "
             f"forces up to {self.config.max_force_n} N")
 
-    def _on_object(self, msg: ObjectInfo) -> None:
-        self._current = self._objects.get(msg.object_id)
-        if self._current is None:
-            self.get_logger().warning(
-                f"scene announced '{msg.object_id}', which is not in object set '{self.config.object_set}'")
-        else:
-            self.get_logger().info(f"current object: {msg.object_id} ({msg.name})")
-
-    def _on_probe(self, request: TactileProbe.Request,
-                  response: TactileProbe.Response) -> TactileProbe.Response:
-        try:
-            return self._probe(request, response)
-        except Exception as error:  # a node never dies of a request
-            self.get_logger().error(f"probe failed unexpectedly:\n{traceback.format_exc()}")
-            response.success, response.message = False, f"internal error: {error!r}"
-            return response
-
-    def _probe(self, request: TactileProbe.Request,
-               response: TactileProbe.Response) -> TactileProbe.Response:
-        current = self._current
-        if current is None:
-            return self._refuse(response, "no object loaded (waiting for scene/object)")
-        if reason := wrong_object(request.object_id, current.object_id):
-            return self._refuse(response, reason)
+    def _probe(self, request: TactileProbe.Request, response: TactileProbe.Response,
+               current: SceneObject) -> TactileProbe.Response:
         try:
             probe = validate_probe(current.mesh, conversions.point_to_array(request.point),
                                    conversions.point_to_array(request.direction), float(request.force_n),
                                    max_force_n=self.config.max_force_n,
                                    tolerance_m=self.config.surface_tolerance_m)
         except ProbeError as error:
-            return self._refuse(response, f"invalid probe: {error}")
+            return self.refuse(response, f"invalid probe: {error}")
         result = self._sensor.probe(current.mesh, current.surface, probe.point_m, probe.direction,
                                     probe.force_n, int(request.seed))
         header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self.config.frame_id)
@@ -143,21 +103,6 @@ class TactileNode(Node):
         self._image_pub.publish(response.image)
         return response
 
-    def _refuse(self, response: TactileProbe.Response, reason: str) -> TactileProbe.Response:
-        response.success, response.message = False, reason
-        self.get_logger().warning(f"probe refused: {reason}")
-        return response
-
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = TactileNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    spin_node(TactileNode, args)

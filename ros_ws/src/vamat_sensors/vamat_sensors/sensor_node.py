@@ -1,0 +1,124 @@
+"""What every simulated sensor node shares: the object set and current object, safe services.
+
+The camera, tactile and impact-audio simulators each load the object set the scene node uses,
+follow ``scene/object`` to know what lies in the cell, and serve one sensing service. A service
+built with ``serve`` refuses a request when no object (or another object than the request names)
+is loaded, answers any unexpected error as a failure instead of dying, and is recorded through
+service introspection.
+"""
+
+from __future__ import annotations
+
+import traceback
+from collections.abc import Callable
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_system_default
+from rclpy.service import Service
+from rclpy.service_introspection import ServiceIntrospectionState
+
+from vamat_msgs.msg import ObjectInfo
+from vamat_sensors.core.object_library import load_object_set
+from vamat_sensors.core.scene_object import SceneObject, wrong_object
+
+#: scene/object is latched: a node that starts later still learns the current object.
+LATCHED = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
+
+
+class SimulatedSensorNode(Node):
+    """A node that simulates a sensor on the object the scene announces."""
+
+    def __init__(self, node_name: str, parameters: dict[str, tuple[object, str]]) -> None:
+        """Declare ``parameters`` (name -> (default, description)) read-only, in one place."""
+        super().__init__(node_name)
+        for name, (default, description) in parameters.items():
+            self.declare_parameter(
+                name, default, ParameterDescriptor(description=description, read_only=True)
+            )
+        self.parameter_values: dict[str, Any] = {name: self.get_parameter(name).value for name in parameters}
+        self.objects: dict[str, SceneObject] = {}
+        self.current: SceneObject | None = None
+        self._object_set = ""
+        self._announced = ""  # id of the last object scene/object announced
+
+    def follow_scene(self, object_set: str) -> None:
+        """Load ``object_set`` and track the object that ``scene/object`` announces."""
+        self._object_set = object_set
+        self.objects = load_object_set(object_set)
+        self.create_subscription(ObjectInfo, "scene/object", self._on_object, LATCHED)
+
+    def on_new_object(self, scene_object: SceneObject) -> None:
+        """Prepare for a newly announced object (e.g. start its modal analysis); a hook."""
+
+    def serve(self, srv_type: Any, name: str, handler: Callable[[Any, Any, SceneObject], Any]) -> Service:
+        """Create the introspected service ``name``; ``handler(request, response, current_object)``."""
+
+        def callback(request: Any, response: Any) -> Any:
+            try:
+                if self.current is None:
+                    reason = (
+                        f"object '{self._announced}' is not in object set '{self._object_set}'"
+                        if self._announced
+                        else "no object loaded (waiting for scene/object)"
+                    )
+                    return self.refuse(response, reason)
+                if reason := wrong_object(request.object_id, self.current.object_id):
+                    return self.refuse(response, reason)
+                return handler(request, response, self.current)
+            except Exception as error:  # a node never dies of a request
+                self.get_logger().error(f"{name} failed unexpectedly:\n{traceback.format_exc()}")
+                response.success, response.message = False, f"internal error: {error!r}"
+                return response
+
+        service = self.create_service(srv_type, name, callback)
+        service.configure_introspection(
+            self.get_clock(), qos_profile_system_default, ServiceIntrospectionState.CONTENTS
+        )
+        return service
+
+    def refuse(self, response: Any, reason: str) -> Any:
+        """Answer a request with ``success=false`` and the reason, and log it."""
+        response.success, response.message = False, reason
+        self.get_logger().warning(f"request refused: {reason}")
+        return response
+
+    def _on_object(self, msg: ObjectInfo) -> None:
+        self._announced = msg.object_id
+        scene_object = self.objects.get(msg.object_id)
+        if scene_object is None:
+            self.current = None
+            self.get_logger().warning(
+                f"scene announced '{msg.object_id}', which is not in object set '{self._object_set}'"
+            )
+            return
+        if abs(scene_object.bounding_radius_m - msg.bounding_radius_m) > 1e-6:
+            self.get_logger().warning(
+                f"'{msg.object_id}' differs from the scene's ({scene_object.bounding_radius_m:.4f} m vs "
+                f"{msg.bounding_radius_m:.4f} m bounding radius): do the scene and this node load one set?"
+            )
+        if self.current is not None and self.current.object_id == msg.object_id:
+            return  # announced again (a late-joining subscriber, a reload): nothing changes
+        self.current = scene_object
+        self.get_logger().info(f"current object: {msg.object_id} ({msg.name})")
+        self.on_new_object(scene_object)
+
+
+def spin_node(node_class: Callable[[], Node], args: list[str] | None = None) -> None:
+    """Run a node until Ctrl-C or shutdown (the Jazzy ``main`` pattern)."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = node_class()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
