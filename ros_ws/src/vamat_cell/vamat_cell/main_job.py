@@ -118,6 +118,7 @@ def collect_and_train(
     options = dataclasses.replace(
         base,
         only=COLLECTION_NODES,
+        run_id=f"{base.run_id}-collect" if base.run_id else None,
         settings=(
             *episode_settings(config, train_objects),
             "orchestrator.wait_for_decision=false",
