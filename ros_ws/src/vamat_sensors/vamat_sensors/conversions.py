@@ -7,6 +7,8 @@ message only use its fields, so they accept rclpy messages and rosbags-deseriali
 
 from __future__ import annotations
 
+import array
+
 import numpy as np
 import trimesh
 from geometry_msgs.msg import Point, Pose, Quaternion, Vector3
@@ -129,7 +131,8 @@ def audio_to_msg(samples: np.ndarray, sample_rate_hz: int, header: Header | None
         msg.header = header
     msg.sample_rate = int(sample_rate_hz)
     msg.channels = channels
-    msg.samples = np.clip(data.reshape(-1), -1.0, 1.0)
+    # From bytes: assigning the ndarray would build the array.array element by element (~10 ms a 2 s clip).
+    msg.samples = array.array("f", np.clip(data.reshape(-1), -1.0, 1.0).tobytes())
     return msg
 
 

@@ -1,0 +1,209 @@
+"""Episode time per strategy through the ROS graph, its breakdown, and its ratio to one process without ROS.
+
+The graph run is the collection cell (recorder, scene, camera, tactile, impact_audio, attention,
+orchestrator; no classifiers) through scripts/run_cell.py with the orchestrator's study counts
+(attention 4 views and points, random 6). An episode lasts from its START to its END event (the
+orchestrator's stamps); the servers' own time per service comes from the recorded service
+events (REQUEST_RECEIVED to RESPONSE_SENT), camera captures inside a plan counting as the plan's.
+The in-process run calls the same core classes with the same configs, seeds and counts and no
+ROS: the object library, the attention planner with a renderer-backed capture, the renderer at
+the planned viewpoints, the tactile sensor and modal strike synthesis at the planned points.
+Modal analysis is in both, from the same on-disk cache, warmed by the in-process run first.
+Target (issue 7): graph / in-process median episode time under 1.3 for each strategy. The graph
+runs twice: with the recorder as shipped, and recording each large payload once, uncompressed.
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+import sys
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO / "tests" / "vamat_cell"))
+from cell_runs import END, START, collection_config, episode_settings, read_bag, run_cell  # noqa: E402
+
+from vamat_cell.core.episodes import EpisodeSpec, SampleCounts, plan_episodes  # noqa: E402
+
+OBJECTS = ["study63_000", "study63_001", "study63_002"]
+STRATEGIES = ["attention", "random"]
+COUNTS = {"attention": SampleCounts(4, 4), "random": SampleCounts(6, 6)}  # config/orchestrator.yaml
+TOUCH_FORCE_N, STRIKE_FORCE_N = 10.0, 5.0  # config/orchestrator.yaml
+RUN_SEED = 0
+PROBE_LIMITS = {"max_force_n": 100.0, "tolerance_m": 0.001}  # config/tactile.yaml, config/impact_audio.yaml
+TARGET_RATIO = 1.3
+PHASE_OF_SERVICE = {"scene/load_object": "load", "attention/plan": "plan", "camera/capture": "captures",
+                    "tactile/probe": "touch", "impact_audio/probe": "strikes"}
+PHASES = ("load", "plan", "captures", "touch", "strikes")
+REQUEST_RECEIVED, RESPONSE_SENT = 1, 2  # service_msgs/msg/ServiceEventInfo
+
+
+def stamp_s(stamp: object) -> float:
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+class InProcessCell:
+    """The cell's episode work without ROS: every simulator and the planner in this process."""
+
+    def __init__(self) -> None:
+        from vamat_attention.core.planner import AttentionPlanner, PlannerConfig
+        from vamat_sensors.core.impact_sound import StrikeConfig
+        from vamat_sensors.core.modal_analysis import ModalCache
+        from vamat_sensors.core.object_library import load_object_set
+        from vamat_sensors.core.renderer import Renderer, RendererConfig
+        from vamat_sensors.core.tactile import TactileConfig, TactileSensor
+
+        self.objects = load_object_set("study63")
+        self.planner = AttentionPlanner(PlannerConfig())  # = config/attention.yaml
+        self.renderer = Renderer(RendererConfig())  # = config/camera.yaml
+        self.sensor = TactileSensor(TactileConfig())  # = config/tactile.yaml
+        self.modal_cache = ModalCache(None)  # the impact_audio node's default cache
+        self.strike_config = StrikeConfig()  # = config/impact_audio.yaml
+
+    def episode(self, spec: EpisodeSpec) -> dict[str, float]:
+        """Run one episode; return seconds per phase."""
+        from vamat_attention.core.planner import Capture
+        from vamat_sensors.core.impact_sound import synthesize_strike
+        from vamat_sensors.core.probe_request import validate_probe
+
+        timings = dict.fromkeys(PHASES, 0.0)
+        start = time.perf_counter()
+        item = self.objects[spec.object_id]
+        modes = self.modal_cache.modes(item.mesh, item.physical, 24, 40, max_dofs=12000)
+        timings["load"] = time.perf_counter() - start
+
+        def capture(pose: np.ndarray, seed: int) -> Capture:
+            view = self.renderer.render(item, pose, seed)
+            return Capture(view.color_rgb, view.depth_m, self.renderer.intrinsics.matrix, view.camera_pose)
+
+        start = time.perf_counter()
+        plan = self.planner.plan(spec.strategy, item.mesh, spec.counts.n_views, spec.counts.n_points,
+                                 spec.seed, capture)
+        timings["plan"] = time.perf_counter() - start
+        start = time.perf_counter()
+        for index, pose in enumerate(plan.viewpoint_poses):
+            self.renderer.render(item, pose, spec.sample_seed("vision", index))
+        timings["captures"] = time.perf_counter() - start
+        points = zip(plan.interest.points, plan.interest.normals, strict=True)
+        for index, (point, normal) in enumerate(points):
+            start = time.perf_counter()  # the nodes validate every request the same way
+            touch = validate_probe(item.mesh, point, -normal, TOUCH_FORCE_N, **PROBE_LIMITS)
+            self.sensor.probe(item.mesh, item.surface, touch.point_m, touch.direction, touch.force_n,
+                              spec.sample_seed("touch", index))
+            timings["touch"] += time.perf_counter() - start
+            start = time.perf_counter()
+            strike = validate_probe(item.mesh, point, -normal, STRIKE_FORCE_N, **PROBE_LIMITS)
+            synthesize_strike(modes, item.physical, strike.point_m, strike.direction, strike.force_n,
+                              self.strike_config, np.random.default_rng(spec.sample_seed("audio", index)))
+            timings["strikes"] += time.perf_counter() - start
+        return timings
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
+def graph_breakdown(bag: Path) -> dict[str, dict[str, float]]:
+    """Return per episode its total time (START to END) and the servers' time per phase, from the bag."""
+    contents = read_bag(bag)
+    windows = {}
+    for episode_id in contents.episode_ids():
+        events = {event.event: stamp_s(event.header.stamp) for event in contents.events_of(episode_id)}
+        assert START in events and END in events, f"{episode_id} did not end"
+        windows[episode_id] = (events[START], events[END])
+    calls: dict[str, list[tuple[float, float]]] = defaultdict(list)
+    for service, messages in contents.services.items():
+        received: dict[tuple, float] = {}
+        for _, event in messages:
+            key = (bytes(event.info.client_gid), event.info.sequence_number)
+            if event.info.event_type == REQUEST_RECEIVED:
+                received[key] = stamp_s(event.info.stamp)
+            elif event.info.event_type == RESPONSE_SENT and key in received:
+                calls[service].append((received.pop(key), stamp_s(event.info.stamp)))
+    result = {}
+    for episode_id, (begin, end) in windows.items():
+        phases = dict.fromkeys(PHASES, 0.0)
+        plans = [(a, b) for a, b in calls["attention/plan"] if begin <= a <= end]
+        for service, phase in PHASE_OF_SERVICE.items():
+            for a, b in calls[service]:
+                inside_plan = service == "camera/capture" and any(p <= a <= q for p, q in plans)
+                if begin <= a <= end and not inside_plan:
+                    phases[phase] += b - a
+        phases["total"] = end - begin
+        phases["other"] = phases["total"] - sum(phases[p] for p in PHASES)
+        result[episode_id] = phases
+    return result
+
+
+def summary(rows: dict[str, dict[str, float]], strategy: str) -> dict[str, float]:
+    """Median of every phase over the episodes of one strategy."""
+    chosen = [row for episode_id, row in rows.items() if episode_id.endswith(f":{strategy}")]
+    return {phase: statistics.median(row[phase] for row in chosen) for phase in chosen[0]}
+
+
+def format_row(name: str, row: dict[str, float]) -> str:
+    return f"{name:<22}" + "".join(f"{row.get(p, 0.0):>10.3f}" for p in (*PHASES, "other", "total"))
+
+
+#: Recorder overrides: the cell as shipped, and one that records each large payload once (in the
+#: service events and samples, not again on the raw sensor topics) without compression, to show
+#: how much of the graph's overhead is the recording.
+RECORDINGS = {
+    "full": {},
+    "lean": {"compression": "none", "exclude_topics": ["^/camera/color/image_raw", "^/camera/depth/",
+                                                       "^/tactile/image_raw", "^/impact_audio/audio",
+                                                       "^/attention/saliency"]},
+}
+
+
+def run_in_process() -> dict[str, dict[str, float]]:
+    """Run the episodes in this process; return seconds per phase and in total, per episode."""
+    cell = InProcessCell()
+    try:
+        local = {}
+        for spec in plan_episodes(OBJECTS, STRATEGIES, COUNTS, RUN_SEED):
+            start = time.perf_counter()
+            local[spec.episode_id] = cell.episode(spec)
+            local[spec.episode_id]["total"] = time.perf_counter() - start
+    finally:
+        cell.close()
+    return local
+
+
+@pytest.mark.benchmark
+@pytest.mark.timeout(1200)
+@pytest.mark.parametrize("recording", list(RECORDINGS))
+def test_episode_time_through_the_graph_against_one_process(recording: str, tmp_path: Path) -> None:
+    # The baseline runs just before the graph (the machine's load drifts); it also warms the modal cache.
+    in_process = run_in_process()
+    config = collection_config(tmp_path / "cell.yaml")
+    settings = episode_settings(OBJECTS, STRATEGIES, seed=RUN_SEED,
+                                counts={s: (c.n_views, c.n_points) for s, c in COUNTS.items()})
+    settings += [flag for name, value in RECORDINGS[recording].items()
+                 for flag in ("--set", f"recorder.{name}={json.dumps(value)}")]
+    started = time.perf_counter()
+    run_cell(tmp_path, ["--config", str(config), "--run-id", "bench", *settings], 900.0)
+    wall_s = time.perf_counter() - started
+    graph = graph_breakdown(tmp_path / "bags" / "bench")
+    assert sorted(graph) == sorted(in_process)
+
+    header = f"{'median episode, s':<22}" + "".join(f"{p:>10}" for p in (*PHASES, "other", "total"))
+    lines = [f"\nepisode benchmark, {recording} recording: {len(OBJECTS)} objects x {STRATEGIES}, "
+             f"counts {COUNTS}", header]
+    ratios = {}
+    for strategy in STRATEGIES:
+        through_graph, local = summary(graph, strategy), summary(in_process, strategy)
+        ratios[strategy] = through_graph["total"] / local["total"]
+        lines += [format_row(f"{strategy} graph", through_graph), format_row(f"{strategy} in-process", local),
+                  f"{strategy}: graph / in-process = {ratios[strategy]:.2f} (target < {TARGET_RATIO})"]
+    total_ratio = (sum(row["total"] for row in graph.values())
+                   / sum(row["total"] for row in in_process.values()))
+    lines.append(f"all episodes: graph / in-process = {total_ratio:.2f}; whole graph run "
+                 f"{wall_s:.1f} s wall (start-up and shutdown included)")
+    print("\n".join(lines))
+    assert max(ratios.values()) < TARGET_RATIO, "\n".join(lines)
