@@ -84,7 +84,7 @@ class OrchestratorNode(Node):
         defaults: dict[str, Any] = {
             "attention_views": 4, "attention_points": 4, "random_views": 6, "random_points": 6,
             "run_seed": 0, "touch_force_n": 10.0, "strike_force_n": 5.0, "service_timeout_s": 60.0,
-            "max_attempts": 3, "retry_delay_s": 1.0, "wait_for_decision": True, "decision_timeout_s": 60.0,
+            "max_attempts": 5, "retry_delay_s": 0.02, "wait_for_decision": True, "decision_timeout_s": 60.0,
             "wait_for_subscribers_s": 10.0,
         }
         for name, kind in declared.items():
@@ -205,7 +205,9 @@ class OrchestratorNode(Node):
                     return future.result()
             self.get_logger().warning(f"attempt {attempt}/{self.config.max_attempts}: {reason}")
             if attempt < self.config.max_attempts:
-                time.sleep(self.config.retry_delay_s)  # e.g. a respawned node, an object not yet seen
+                # Back off exponentially: an object not yet announced to a node takes milliseconds,
+                # a respawning node is awaited by wait_for_service above.
+                time.sleep(self.config.retry_delay_s * 2 ** (attempt - 1))
         raise EpisodeAbortedError(reason)
 
     def _wait_for_decision(self, episode_id: str) -> MaterialDecision | None:
