@@ -18,4 +18,5 @@ orchestrator:
     retry_delay_s: 0.02       # first pause between attempts, doubled after each (an object not yet announced)
     wait_for_decision: true   # false when collecting training data without classifiers
     decision_timeout_s: 60.0
-    wait_for_subscribers_s: 10.0  # before the first episode, wait (at most this) until the recorder listens
+    recorder_node: recorder   # before the first episode, wait until this node records our topics ("": do not)
+    wait_for_subscribers_s: 10.0  # ... at most this long

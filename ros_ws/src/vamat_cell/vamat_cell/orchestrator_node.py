@@ -48,6 +48,7 @@ class OrchestratorConfig:
     wait_for_decision: bool
     decision_timeout_s: float
     wait_for_subscribers_s: float
+    recorder_node: str
 
     def validate(self) -> None:
         if self.max_attempts < 1 or self.retry_delay_s < 0:
@@ -85,7 +86,7 @@ class OrchestratorNode(Node):
             "attention_views": 4, "attention_points": 4, "random_views": 6, "random_points": 6,
             "run_seed": 0, "touch_force_n": 10.0, "strike_force_n": 5.0, "service_timeout_s": 60.0,
             "max_attempts": 5, "retry_delay_s": 0.02, "wait_for_decision": True, "decision_timeout_s": 60.0,
-            "wait_for_subscribers_s": 10.0,
+            "wait_for_subscribers_s": 10.0, "recorder_node": "recorder",
         }
         for name, kind in declared.items():
             self.declare_parameter(name, kind)
@@ -103,6 +104,7 @@ class OrchestratorNode(Node):
             wait_for_decision=value["wait_for_decision"],
             decision_timeout_s=value["decision_timeout_s"],
             wait_for_subscribers_s=value["wait_for_subscribers_s"],
+            recorder_node=value["recorder_node"],
         )
         config.validate()
         return config
@@ -121,7 +123,7 @@ class OrchestratorNode(Node):
             return 2
         episodes = plan_episodes(object_ids, list(self.config.strategies), self.config.counts,
                                  self.config.run_seed)
-        self._wait_for_subscribers()
+        self._wait_for_recorder()
         for number, spec in enumerate(episodes, start=1):
             self.get_logger().info(f"episode {number}/{len(episodes)}: {spec.episode_id}")
             self.summary.append((spec, self._run_episode(spec)))
@@ -129,16 +131,26 @@ class OrchestratorNode(Node):
         self.get_logger().info(f"run finished: {len(episodes) - aborted} episodes ended, {aborted} aborted")
         return 0
 
-    def _wait_for_subscribers(self) -> None:
-        """Give the recorder time to discover the episode and sample topics before the first episode."""
-        publishers = [self._episode_pub, *self._sample_pubs.values()]
+    def _wait_for_recorder(self) -> None:
+        """Wait (bounded) until the recorder subscribes to every event and sample topic.
+
+        The recorder discovers new topics periodically; an episode started before it listens
+        would be missing from the bag. Other subscribers (the classifiers) do not count.
+        """
+        if not self.config.recorder_node:
+            return
+        topics = [p.topic_name for p in [self._episode_pub, *self._sample_pubs.values()]]
         deadline = time.monotonic() + self.config.wait_for_subscribers_s
-        while any(p.get_subscription_count() == 0 for p in publishers):
+        while unheard := [t for t in topics if not self._recorded(t)]:
             if time.monotonic() > deadline:
-                unheard = [p.topic_name for p in publishers if p.get_subscription_count() == 0]
-                self.get_logger().warning(f"starting without subscribers on {unheard}")
+                self.get_logger().warning(
+                    f"'{self.config.recorder_node}' does not record {unheard}; starting anyway")
                 return
             time.sleep(0.05)
+
+    def _recorded(self, topic: str) -> bool:
+        return any(info.node_name == self.config.recorder_node
+                   for info in self.get_subscriptions_info_by_topic(topic))
 
     def _run_episode(self, spec: EpisodeSpec) -> str:
         counts = dict.fromkeys(MODALITIES, 0)
