@@ -2,5 +2,5 @@
 fusion:
   ros__parameters:
     fusion_checkpoint: ""              # runs/train/<run>/fusion/checkpoint.pt; empty: mean probability
-    grace_s: 5.0                       # s to wait after END for trailing votes
+    grace_s: 20.0                      # s to wait after END for trailing votes (a cold model may be slow)
     modalities: [vision, touch, audio]

@@ -48,7 +48,7 @@ class FusionNode(Node):
         super().__init__("fusion")
         params = {
             "fusion_checkpoint": ("", "fusion checkpoint of scripts/train.py --fusion; empty: average"),
-            "grace_s": (5.0, "seconds to wait after an episode END for votes still on their way"),
+            "grace_s": (20.0, "seconds to wait after an episode END for votes still on their way"),
             "modalities": (list(MODALITIES), "modalities whose votes are fused"),
         }
         for name, (default, description) in params.items():
