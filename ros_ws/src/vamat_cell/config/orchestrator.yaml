@@ -14,8 +14,8 @@ orchestrator:
     touch_force_n: 10.0       # tactile pressing force, N
     strike_force_n: 5.0       # impact force of the striker, N
     service_timeout_s: 60.0   # per service call
-    max_attempts: 5           # calls per service before the episode is aborted
-    retry_delay_s: 0.02       # first pause between attempts, doubled after each (an object not yet announced)
+    max_attempts: 8           # calls per service before the episode is aborted (back-off: 6.35 s in all)
+    retry_delay_s: 0.05       # first pause between attempts, doubled after each (an object not yet announced)
     wait_for_decision: true   # false when collecting training data without classifiers
     decision_timeout_s: 60.0
     recorder_node: recorder   # before the first episode, wait until this node records our topics ("": do not)

@@ -85,7 +85,7 @@ class OrchestratorNode(Node):
         defaults: dict[str, Any] = {
             "attention_views": 4, "attention_points": 4, "random_views": 6, "random_points": 6,
             "run_seed": 0, "touch_force_n": 10.0, "strike_force_n": 5.0, "service_timeout_s": 60.0,
-            "max_attempts": 5, "retry_delay_s": 0.02, "wait_for_decision": True, "decision_timeout_s": 60.0,
+            "max_attempts": 8, "retry_delay_s": 0.05, "wait_for_decision": True, "decision_timeout_s": 60.0,
             "wait_for_subscribers_s": 10.0, "recorder_node": "recorder",
         }
         for name, kind in declared.items():
