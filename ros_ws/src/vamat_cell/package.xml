@@ -15,6 +15,9 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>service_msgs</exec_depend>
   <exec_depend>vamat_msgs</exec_depend>
+  <!-- the main job trains and reports with these; the nodes themselves do not import them -->
+  <exec_depend>vamat_sensors</exec_depend>
+  <exec_depend>vamat_classify</exec_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -20,14 +20,18 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from vamat_cell.core.bag_reader import BagReader  # noqa: E402
-from vamat_cell.core.run_report import MODALITIES, EpisodeResult, accuracy_by_strategy, format_table  # noqa: E402
+from vamat_cell.core.run_report import (  # noqa: E402
+    EPISODE_TYPE,
+    MODALITIES,
+    EpisodeResult,
+    accuracy_by_strategy,
+    format_table,
+)
 
 logger = logging.getLogger(__name__)
 
-EPISODE_TYPE = "vamat_msgs/msg/EpisodeEvent"
 POINTS_TYPE = "vamat_msgs/msg/InterestPoints"
 IMAGE_TYPE = "sensor_msgs/msg/Image"
-START, END = 0, 1
 
 
 def write_report(
