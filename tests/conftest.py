@@ -21,6 +21,7 @@ from typing import Any
 import pytest
 
 from vamat_cell.core.domain import claim_domain, isolated_environment
+from vamat_cell.launcher import installed_config
 
 REPO = Path(__file__).resolve().parent.parent
 TEST_NODES = Path(__file__).resolve().parent / "nodes"
@@ -28,9 +29,9 @@ TEST_NODES = Path(__file__).resolve().parent / "nodes"
 
 @pytest.fixture
 def ros_domain(monkeypatch: pytest.MonkeyPatch) -> Iterator[int]:
-    """Claim a private ROS domain id and point this process's ROS environment at it."""
+    """Claim a private ROS domain id and point this process's ROS environment at it (as the launcher)."""
     with claim_domain() as claim:
-        for key, value in isolated_environment(claim.domain_id, {}).items():
+        for key, value in isolated_environment(claim.domain_id, {}, installed_config("fastdds.xml")).items():
             monkeypatch.setenv(key, value)
         yield claim.domain_id
 

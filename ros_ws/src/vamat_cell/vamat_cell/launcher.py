@@ -54,9 +54,14 @@ class LaunchOptions:
 
 def default_config_path() -> Path:
     """Return vamat_cell's installed default cell config."""
+    return installed_config("cell.yaml")
+
+
+def installed_config(name: str) -> Path:
+    """Return a file of vamat_cell's installed ``config/``."""
     from ament_index_python.packages import get_package_share_directory
 
-    return Path(get_package_share_directory("vamat_cell")) / "config" / "cell.yaml"
+    return Path(get_package_share_directory("vamat_cell")) / "config" / name
 
 
 def prepare(options: LaunchOptions) -> CellPlan:
@@ -83,7 +88,7 @@ def run(plan: CellPlan, domain_id: int, stop: threading.Event, serve: bool = Fal
     logging.getLogger("vamat_cell").addHandler(handler)
     (plan.run_path / "cell.yaml").write_text(yaml.safe_dump({**plan.as_dict(), "domain_id": domain_id},
                                                              sort_keys=False))
-    env = isolated_environment(domain_id)
+    env = isolated_environment(domain_id, dds_profile=installed_config("fastdds.xml"))
     env.update(ROS_LOG_DIR=str(logs / "ros"), RCUTILS_COLORIZED_OUTPUT="0")
     supervisor = ProcessSupervisor(env, logs, ConsoleSink(sys.stdout, colour=sys.stdout.isatty()))
     logger.info("run %s in ROS domain %d; logs in %s", plan.run_id, domain_id, logs)

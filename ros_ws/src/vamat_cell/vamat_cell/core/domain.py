@@ -69,13 +69,23 @@ def claim_domain(domain_id: int | None = None, lock_dir: Path = DEFAULT_LOCK_DIR
     )
 
 
-def isolated_environment(domain_id: int, base: dict[str, str] | None = None) -> dict[str, str]:
-    """Return an environment whose ROS processes see only each other, on this host."""
+#: Where Fast DDS 2 (Jazzy) and Fast DDS 3 look for their default XML profile.
+DDS_PROFILE_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
+
+
+def isolated_environment(domain_id: int, base: dict[str, str] | None = None,
+                         dds_profile: Path | None = None) -> dict[str, str]:
+    """Return an environment whose ROS processes see only each other, on this host.
+
+    ``dds_profile``, a Fast DDS XML profile, applies unless the environment already names one.
+    """
     env = dict(os.environ if base is None else base)
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.pop("ROS_STATIC_PEERS", None)
     env["PYTHONUNBUFFERED"] = "1"
+    if dds_profile is not None and not any(env.get(name) for name in DDS_PROFILE_VARIABLES):
+        env.update(dict.fromkeys(DDS_PROFILE_VARIABLES, str(dds_profile)))
     return env
 
 
