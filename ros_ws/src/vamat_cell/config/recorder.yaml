@@ -8,5 +8,5 @@ recorder:
     discovery_period_s: 0.5     # how often new topics are looked for, s
     queue_depth: 1000           # keep-last depth of each subscription, messages
     chunk_size: 262144          # MCAP chunk size, bytes
-    compression: zstd           # MCAP chunk compression: zstd, lz4 or none
+    compression: lz4            # MCAP chunk compression: lz4 (least CPU), zstd (smaller files) or none
     flush_interval_s: 0.5       # flush to disk at least this often, s: a crash loses at most this much
