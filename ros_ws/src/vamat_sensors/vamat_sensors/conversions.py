@@ -74,8 +74,9 @@ def msg_to_image(msg: Image) -> np.ndarray:
 def mesh_to_msg(mesh: trimesh.Trimesh) -> Mesh:
     """Convert a triangle mesh (metres) to shape_msgs/Mesh."""
     msg = Mesh()
-    msg.vertices = [Point(x=float(x), y=float(y), z=float(z)) for x, y, z in mesh.vertices]
-    msg.triangles = [MeshTriangle(vertex_indices=[int(a), int(b), int(c)]) for a, b, c in mesh.faces]
+    msg.vertices = [Point(x=x, y=y, z=z) for x, y, z in mesh.vertices.tolist()]
+    # uint32 rows are taken as they are; a list would be converted to an array per triangle.
+    msg.triangles = [MeshTriangle(vertex_indices=row) for row in mesh.faces.astype(np.uint32)]
     return msg
 
 

@@ -15,11 +15,12 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_system_default
 from rclpy.service_introspection import ServiceIntrospectionState
+from shape_msgs.msg import Mesh
 from std_msgs.msg import Header
 
 from vamat_msgs.msg import MaterialLabel, ObjectInfo
 from vamat_msgs.srv import ListObjects, LoadObject
-from vamat_sensors import scene_conversions
+from vamat_sensors import conversions, scene_conversions
 from vamat_sensors.core.object_library import load_object_set
 from vamat_sensors.sensor_node import LATCHED, spin_node
 
@@ -60,6 +61,7 @@ class SceneNode(Node):
             for note in scene_object.repairs:
                 self.get_logger().warning(f"{scene_object.object_id}: mesh repaired: {note}")
 
+        self._mesh_msgs: dict[str, Mesh] = {}  # object id -> its mesh message, built on first load
         self._object_pub = self.create_publisher(ObjectInfo, "scene/object", LATCHED)
         self._truth_pub = self.create_publisher(MaterialLabel, "scene/ground_truth", LATCHED)
         self._services = [self.create_service(ListObjects, "scene/list_objects", self._on_list),
@@ -100,7 +102,9 @@ class SceneNode(Node):
             return (f"unknown object id {object_id!r}: object set '{self.config.object_set}' has "
                     f"{len(self._objects)} objects (see scene/list_objects)")
         header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self.config.frame_id)
-        info = scene_conversions.object_info_msg(scene_object, header)
+        if object_id not in self._mesh_msgs:
+            self._mesh_msgs[object_id] = conversions.mesh_to_msg(scene_object.mesh)
+        info = scene_conversions.object_info_msg(scene_object, header, self._mesh_msgs[object_id])
         self._truth_pub.publish(scene_conversions.material_label_msg(scene_object, header))
         self._object_pub.publish(info)
         self.get_logger().info(f"loaded {object_id} ({scene_object.name}, {scene_object.category})")
