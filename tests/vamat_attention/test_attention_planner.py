@@ -46,6 +46,20 @@ def test_attention_plan_is_repeatable_and_well_formed(scene) -> None:
     assert set(first.timings_s) == {"capture", "maps", "projection", "viewpoints"}
 
 
+def test_views_captured_first_and_mapped_as_they_arrive_give_the_same_plan(scene) -> None:
+    # The attention node requests every exploration view at once and maps each as it arrives.
+    obj, capture = scene
+    planner = AttentionPlanner(CONFIG)
+    requests = planner.exploration_requests(obj.mesh, 11)
+    assert [seed for _, seed in requests] == [11, 12, 13]
+    captures = [capture(pose, seed) for pose, seed in requests]
+    all_maps = [planner.view_maps(obj.mesh, shot) for shot in captures]
+    assert_same_plan(planner.plan_attention(obj.mesh, captures, 4, 6, all_maps),
+                     AttentionPlanner(CONFIG).plan("attention", obj.mesh, 4, 6, 11, capture))
+    with pytest.raises(PlanningError, match="one map set each"):
+        planner.plan_attention(obj.mesh, captures, 4, 6, all_maps[:1])
+
+
 def test_random_plan_is_repeatable_and_seed_dependent(scene) -> None:
     obj, _ = scene
     planner = AttentionPlanner(CONFIG)

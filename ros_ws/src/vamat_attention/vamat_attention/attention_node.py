@@ -1,14 +1,14 @@
 """The attention node: plans where to look, touch and strike on the current object.
 
-``attention/plan`` captures exploration views through ``camera/capture`` from inside its own
-callback; the service and the camera client sit in separate callback groups of a multi-threaded
-executor, and the call waits on its future with a time-out, so it cannot deadlock.
+``attention/plan`` is a coroutine: it requests every exploration view from ``camera/capture`` at
+once and computes each view's feature maps as soon as it arrives, while the camera renders the
+next. While it awaits, the executor goes on serving the camera's answers (the client sits in a
+reentrant callback group), so it cannot deadlock; a timer bounds the wait. The attention model
+runs in the executor's (main) thread, where it runs fastest.
 """
 
 from __future__ import annotations
 
-import functools
-import threading
 import traceback
 from dataclasses import dataclass
 
@@ -16,7 +16,7 @@ import numpy as np
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_system_default
 from rclpy.service_introspection import ServiceIntrospectionState
@@ -92,7 +92,7 @@ class AttentionNode(Node):
         self._planner = AttentionPlanner(self.config.planner)
         self._object: tuple[str, object] | None = None  # (object_id, trimesh mesh)
 
-        io_group = ReentrantCallbackGroup()
+        self._io_group = io_group = ReentrantCallbackGroup()
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.create_subscription(ObjectInfo, "scene/object", self._on_object, latched,
@@ -114,10 +114,10 @@ class AttentionNode(Node):
         self._object = (msg.object_id, mesh)
         self.get_logger().info(f"current object: {msg.object_id} ({len(mesh.faces)} faces)")
 
-    def _on_plan(self, request: PlanSampling.Request,
-                 response: PlanSampling.Response) -> PlanSampling.Response:
+    async def _on_plan(self, request: PlanSampling.Request,
+                       response: PlanSampling.Response) -> PlanSampling.Response:
         try:
-            return self._plan(request, response)
+            return await self._plan(request, response)
         except PlanningError as error:
             response.success, response.message = False, str(error)
             self.get_logger().warning(f"plan refused: {error}")
@@ -126,16 +126,21 @@ class AttentionNode(Node):
             response.success, response.message = False, f"internal error: {error!r}"
         return response
 
-    def _plan(self, request: PlanSampling.Request,
-              response: PlanSampling.Response) -> PlanSampling.Response:
+    async def _plan(self, request: PlanSampling.Request,
+                    response: PlanSampling.Response) -> PlanSampling.Response:
         current = self._object
         if current is None:
             raise PlanningError("no object loaded (waiting for scene/object)")
         object_id, mesh = current
         if reason := wrong_object(request.object_id, object_id):
             raise PlanningError(reason)
-        plan = self._planner.plan(request.strategy, mesh, int(request.n_views), int(request.n_points),
-                                  int(request.seed), functools.partial(self._capture, object_id))
+        n_views, n_points, seed = int(request.n_views), int(request.n_points), int(request.seed)
+        self._planner.check_request(request.strategy, mesh, n_views, n_points)
+        if request.strategy == "attention":
+            captures, all_maps = await self._explore(object_id, mesh, seed)
+            plan = self._planner.plan_attention(mesh, captures, n_views, n_points, all_maps)
+        else:
+            plan = self._planner.plan(request.strategy, mesh, n_views, n_points, seed)
         header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self.config.frame_id)
         response.interest_points = conversions.interest_points_msg(plan, header, request.episode_id)
         response.viewpoints = conversions.viewpoints_msg(plan, header, request.episode_id)
@@ -147,23 +152,35 @@ class AttentionNode(Node):
         self._publish(plan, header, response, bounding_radius(mesh))
         return response
 
-    def _capture(self, object_id: str, pose: np.ndarray, seed: int) -> Capture:
-        """Call camera/capture and wait for the answer without spinning (another thread does)."""
+    async def _explore(self, object_id: str, mesh: object,
+                       seed: int) -> tuple[list[Capture], list[dict[str, np.ndarray]]]:
+        """Request every exploration view at once; make each view's maps while the next is rendered."""
         timeout = self.config.capture_timeout_s
         if not self._camera.wait_for_service(timeout_sec=timeout):
             raise PlanningError(f"camera service {self.config.camera_service} is not available")
-        request = CaptureView.Request(camera_pose=sensor_conversions.matrix_to_pose(pose), seed=seed,
-                                      object_id=object_id)
-        done = threading.Event()
-        future = self._camera.call_async(request)
-        future.add_done_callback(lambda _: done.set())
-        if not done.wait(timeout):
-            self._camera.remove_pending_request(future)
-            raise PlanningError(f"camera did not answer within {timeout} s")
-        result = future.result()
-        if result is None or not result.success:
-            raise PlanningError(f"capture failed: {result.message if result else 'no response'}")
-        return conversions.capture_from_response(result)
+        futures = [self._camera.call_async(CaptureView.Request(
+            camera_pose=sensor_conversions.matrix_to_pose(pose), seed=view_seed, object_id=object_id))
+            for pose, view_seed in self._planner.exploration_requests(mesh, seed)]
+        deadline = self.create_timer(timeout, lambda: [future.cancel() for future in futures],
+                                     callback_group=self._io_group)
+        captures, all_maps = [], []
+        try:
+            for future in futures:
+                result = await future
+                if future.cancelled():
+                    raise PlanningError(f"camera did not answer within {timeout} s")
+                if result is None or not result.success:
+                    raise PlanningError(f"capture failed: {result.message if result else 'no response'}")
+                captures.append(conversions.capture_from_response(result))
+                all_maps.append(self._planner.view_maps(mesh, captures[-1]))
+        finally:
+            deadline.cancel()
+            self.destroy_timer(deadline)
+            for future in futures:
+                if not future.done():
+                    future.cancel()
+                    self._camera.remove_pending_request(future)
+        return captures, all_maps
 
     def _publish(self, plan: Plan, header: Header, response: PlanSampling.Response, radius_m: float) -> None:
         self._points_pub.publish(response.interest_points)
@@ -179,9 +196,7 @@ def main(args: list[str] | None = None) -> None:
     node = None
     try:
         node = AttentionNode()
-        executor = MultiThreadedExecutor(num_threads=4)
-        executor.add_node(node)
-        executor.spin()
+        rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
@@ -114,7 +114,7 @@ class Plan:
     viewpoint_scores: np.ndarray  # (K,) interest points visible from each pose
     weights: dict[str, float]  # feature weights used (empty for random)
     views: list[ViewResult]  # exploration views (empty for random)
-    timings_s: dict[str, float]  # capture, maps, projection, viewpoints
+    timings_s: dict[str, float]  # (capture,) maps, projection, viewpoints
 
 
 def bounding_radius(mesh: trimesh.Trimesh) -> float:
@@ -147,17 +147,35 @@ class AttentionPlanner:
     def plan(self, strategy: str, mesh: trimesh.Trimesh, n_views: int, n_points: int, seed: int,
              capture: CaptureFn | None = None) -> Plan:
         """Return the plan of ``strategy``; raise PlanningError for a request that cannot be planned."""
+        self.check_request(strategy, mesh, n_views, n_points)
+        if strategy == "random":
+            return self.plan_random(mesh, n_views, n_points, seed)
+        if capture is None:
+            raise PlanningError("the attention strategy needs a camera")
+        start = time.perf_counter()
+        captures = [capture(pose, view_seed) for pose, view_seed in self.exploration_requests(mesh, seed)]
+        capture_s = time.perf_counter() - start
+        plan = self.plan_attention(mesh, captures, n_views, n_points)
+        return replace(plan, timings_s={"capture": capture_s, **plan.timings_s})
+
+    def check_request(self, strategy: str, mesh: trimesh.Trimesh | None, n_views: int, n_points: int) -> None:
+        """Raise PlanningError unless a plan of ``strategy`` can be made on ``mesh``."""
         if strategy not in STRATEGIES:
             raise PlanningError(f"unknown strategy {strategy!r}; known: {', '.join(STRATEGIES)}")
         if n_views < 1 or n_points < 1:
             raise PlanningError(f"n_views and n_points must be > 0 (got {n_views}, {n_points})")
         if mesh is None or len(mesh.faces) == 0:
             raise PlanningError("no object mesh to plan on")
-        if strategy == "random":
-            return self.plan_random(mesh, n_views, n_points, seed)
-        if capture is None:
-            raise PlanningError("the attention strategy needs a camera")
-        return self.plan_attention(mesh, capture, n_views, n_points, seed)
+
+    def exploration_requests(self, mesh: trimesh.Trimesh, seed: int) -> list[tuple[np.ndarray, int]]:
+        """Return (camera pose, capture seed) of every exploration view of an attention plan.
+
+        The views do not depend on each other, so a caller may capture them all at once.
+        """
+        cfg = self.config
+        distance = cfg.view_distance_factor * bounding_radius(mesh)
+        poses = exploration_poses(cfg.exploration_views, cfg.exploration_elevations_deg, distance)
+        return [(pose, (seed + i) % 2**32) for i, pose in enumerate(poses)]
 
     def plan_random(self, mesh: trimesh.Trimesh, n_views: int, n_points: int, seed: int) -> Plan:
         """Return random viewpoints on the viewing sphere and area-uniform surface points."""
@@ -167,20 +185,29 @@ class AttentionPlanner:
         points = random_surface_points(mesh, rng, n_points)
         return Plan("random", points, poses, np.zeros(n_views), {}, [], {})
 
-    def plan_attention(self, mesh: trimesh.Trimesh, capture: CaptureFn, n_views: int, n_points: int,
-                       seed: int) -> Plan:
-        """Capture the exploration views, find the salient points, then the best viewpoints."""
+    def view_maps(self, mesh: trimesh.Trimesh, shot: Capture) -> dict[str, np.ndarray]:
+        """Return the eight conspicuity maps of one exploration view.
+
+        Views are independent until their weights are chosen: a caller may compute each view's
+        maps as soon as it is captured, while the next one is being taken.
+        """
+        return conspicuity_maps(shot.rgb, self.curvature_map(mesh, shot), self.config.saliency)
+
+    def plan_attention(self, mesh: trimesh.Trimesh, captures: list[Capture], n_views: int, n_points: int,
+                       all_maps: list[dict[str, np.ndarray]] | None = None) -> Plan:
+        """Find the salient points in the exploration ``captures``, then the best viewpoints.
+
+        ``all_maps``: each capture's ``view_maps``, when the caller computed them already.
+        """
+        self.check_request("attention", mesh, n_views, n_points)
         cfg = self.config
-        timings = {"capture": 0.0, "maps": 0.0, "projection": 0.0, "viewpoints": 0.0}
+        if not captures or (all_maps is not None and len(all_maps) != len(captures)):
+            raise PlanningError("the attention strategy needs exploration views (and one map set each)")
+        timings = {"maps": 0.0, "projection": 0.0, "viewpoints": 0.0}
         distance = cfg.view_distance_factor * bounding_radius(mesh)
         start = time.perf_counter()
-        captures = [capture(pose, (seed + i) % 2**32) for i, pose in enumerate(
-            exploration_poses(cfg.exploration_views, cfg.exploration_elevations_deg, distance))]
-        timings["capture"] = time.perf_counter() - start
-
-        start = time.perf_counter()
-        all_maps = [conspicuity_maps(shot.rgb, self.curvature_map(mesh, shot), cfg.saliency)
-                    for shot in captures]
+        if all_maps is None:
+            all_maps = [self.view_maps(mesh, shot) for shot in captures]
         weights = feature_weights(cfg.weights, all_maps, cfg.ssim_iterations)
         combined = [combine(maps, weights) for maps in all_maps]
         peak = max(float(s.max()) for s in combined)
