@@ -166,6 +166,25 @@ def test_a_killed_simulator_is_reported_and_respawned_and_the_run_goes_on(tmp_pa
         assert len(touch) == affected[-1].n_touch >= 1
 
 
+def test_a_modality_that_keeps_failing_aborts_its_episode_and_the_run_goes_on(tmp_path: Path) -> None:
+    # Every touch is refused (force above the tactile node's maximum): while vision and audio are
+    # sensed at once, each episode must abort with tactile's reason, and every episode must end.
+    objects = LIVE_OBJECTS[:1]
+    config = collection_config(tmp_path / "cell.yaml", touch_force_n=500.0, max_attempts=2,
+                               retry_delay_s=0.01)
+    run = run_cell(tmp_path, ["--config", str(config), "--run-id", "refused",
+                              *episode_settings(objects, STRATEGIES)], RUN_TIMEOUT_S)
+    contents = read_bag(tmp_path / "bags" / "refused")
+    assert contents.episode_ids() == [f"{objects[0]}:{strategy}" for strategy in STRATEGIES]
+    for episode_id in contents.episode_ids():
+        events = contents.events_of(episode_id)
+        assert [event.event for event in events] == [START, ABORT], run.output()
+        assert "tactile/probe" in events[-1].message and "force" in events[-1].message, events[-1]
+        assert events[-1].n_touch == 0
+    assert not contents.samples.get("touch"), "a refused probe published a sample"
+    assert "2 aborted" in run.output()
+
+
 PHASES = {
     "startup": r"^\[launcher\] started attention \(pid",  # the cell is not up yet
     "episodes": r"\]: episode 1/2",  # the orchestrator runs an attention episode (seconds long)

@@ -15,8 +15,11 @@ orchestrator:
     strike_force_n: 5.0       # impact force of the striker, N
     service_timeout_s: 60.0   # per service call
     max_attempts: 8           # calls per service before the episode is aborted (back-off: 6.35 s in all)
+    concurrent_sensing: true  # sense the three modalities at once (each sensor's requests in order);
+                              # false: one request at a time, as one arm carrying every sensor would
     retry_delay_s: 0.05       # first pause between attempts, doubled after each (an object not yet announced)
     wait_for_decision: true   # false when collecting training data without classifiers
     decision_timeout_s: 60.0
     recorder_node: recorder   # before the first episode, wait until this node records our topics ("": do not)
+    fusion_node: fusion       # ... and, with wait_for_decision, until this node hears cell/episode ("": do not)
     wait_for_subscribers_s: 10.0  # ... at most this long

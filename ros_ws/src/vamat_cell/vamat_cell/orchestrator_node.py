@@ -3,22 +3,26 @@
 An episode loads an object, asks the attention node for a plan (attention or random), captures
 views at the planned viewpoints, probes touch and strikes audio at the planned points, publishes
 every result as a ``Sample``, and waits for the fused decision. The episode loop runs in its
-own thread and calls services asynchronously, while a multi-threaded executor serves the
+own thread and calls services asynchronously, while an executor in another thread serves the
 responses; a failed call is retried a bounded number of times, then the episode is aborted with
-the reason and the run goes on with the next one.
+the reason and the run goes on with the next one. With ``concurrent_sensing`` the three
+modalities are sensed at once (each sensor's requests in order), as separate sensor nodes allow;
+without it one request runs at a time, as a single arm carrying every sensor would.
 """
 
 from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
+from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from typing import Any
 
 import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -45,10 +49,12 @@ class OrchestratorConfig:
     service_timeout_s: float
     max_attempts: int
     retry_delay_s: float
+    concurrent_sensing: bool
     wait_for_decision: bool
     decision_timeout_s: float
     wait_for_subscribers_s: float
     recorder_node: str
+    fusion_node: str
 
     def validate(self) -> None:
         if self.max_attempts < 1 or self.retry_delay_s < 0:
@@ -77,6 +83,8 @@ class OrchestratorNode(Node):
         self.create_subscription(MaterialDecision, "fusion/decision", self._on_decision, 50,
                                  callback_group=group)
         self.summary: list[tuple[EpisodeSpec, str]] = []
+        self._sensing = ThreadPoolExecutor(max_workers=len(MODALITIES), thread_name_prefix="sensing")
+        self._aborting = threading.Event()  # set when one modality of the episode gave up
 
     def _read_config(self) -> OrchestratorConfig:
         declared = {
@@ -85,8 +93,9 @@ class OrchestratorNode(Node):
         defaults: dict[str, Any] = {
             "attention_views": 4, "attention_points": 4, "random_views": 6, "random_points": 6,
             "run_seed": 0, "touch_force_n": 10.0, "strike_force_n": 5.0, "service_timeout_s": 60.0,
-            "max_attempts": 8, "retry_delay_s": 0.05, "wait_for_decision": True, "decision_timeout_s": 60.0,
-            "wait_for_subscribers_s": 10.0, "recorder_node": "recorder",
+            "max_attempts": 8, "retry_delay_s": 0.05, "concurrent_sensing": True,
+            "wait_for_decision": True, "decision_timeout_s": 60.0,
+            "wait_for_subscribers_s": 10.0, "recorder_node": "recorder", "fusion_node": "fusion",
         }
         for name, kind in declared.items():
             self.declare_parameter(name, kind)
@@ -101,10 +110,11 @@ class OrchestratorNode(Node):
             run_seed=value["run_seed"], touch_force_n=value["touch_force_n"],
             strike_force_n=value["strike_force_n"], service_timeout_s=value["service_timeout_s"],
             max_attempts=value["max_attempts"], retry_delay_s=value["retry_delay_s"],
+            concurrent_sensing=value["concurrent_sensing"],
             wait_for_decision=value["wait_for_decision"],
             decision_timeout_s=value["decision_timeout_s"],
             wait_for_subscribers_s=value["wait_for_subscribers_s"],
-            recorder_node=value["recorder_node"],
+            recorder_node=value["recorder_node"], fusion_node=value["fusion_node"],
         )
         config.validate()
         return config
@@ -123,7 +133,7 @@ class OrchestratorNode(Node):
             return 2
         episodes = plan_episodes(object_ids, list(self.config.strategies), self.config.counts,
                                  self.config.run_seed)
-        self._wait_for_recorder()
+        self._wait_for_listeners()
         for number, spec in enumerate(episodes, start=1):
             self.get_logger().info(f"episode {number}/{len(episodes)}: {spec.episode_id}")
             self.summary.append((spec, self._run_episode(spec)))
@@ -131,29 +141,32 @@ class OrchestratorNode(Node):
         self.get_logger().info(f"run finished: {len(episodes) - aborted} episodes ended, {aborted} aborted")
         return 0
 
-    def _wait_for_recorder(self) -> None:
-        """Wait (bounded) until the recorder subscribes to every event and sample topic.
+    def _wait_for_listeners(self) -> None:
+        """Wait (bounded) until the recorder hears every event and sample topic, and fusion the events.
 
-        The recorder discovers new topics periodically; an episode started before it listens
-        would be missing from the bag. Other subscribers (the classifiers) do not count.
+        Nodes discover new topics after a while; an episode started before the recorder listens
+        would be missing from the bag, one whose events the fusion node missed is never decided.
+        Other subscribers (the classifiers) do not count.
         """
-        if not self.config.recorder_node:
-            return
-        topics = [p.topic_name for p in [self._episode_pub, *self._sample_pubs.values()]]
+        wanted = []
+        if self.config.recorder_node:
+            topics = [p.topic_name for p in [self._episode_pub, *self._sample_pubs.values()]]
+            wanted += [(topic, self.config.recorder_node) for topic in topics]
+        if self.config.wait_for_decision and self.config.fusion_node:
+            wanted.append((self._episode_pub.topic_name, self.config.fusion_node))
         deadline = time.monotonic() + self.config.wait_for_subscribers_s
-        while unheard := [t for t in topics if not self._recorded(t)]:
+        while unheard := [(topic, node) for topic, node in wanted if not self._heard_by(topic, node)]:
             if time.monotonic() > deadline:
-                self.get_logger().warning(
-                    f"'{self.config.recorder_node}' does not record {unheard}; starting anyway")
+                self.get_logger().warning(f"not subscribed yet (topic, node): {unheard}; starting anyway")
                 return
             time.sleep(0.05)
 
-    def _recorded(self, topic: str) -> bool:
-        return any(info.node_name == self.config.recorder_node
-                   for info in self.get_subscriptions_info_by_topic(topic))
+    def _heard_by(self, topic: str, node_name: str) -> bool:
+        return any(info.node_name == node_name for info in self.get_subscriptions_info_by_topic(topic))
 
     def _run_episode(self, spec: EpisodeSpec) -> str:
         counts = dict.fromkeys(MODALITIES, 0)
+        self._aborting.clear()  # a new episode: an earlier one's abort no longer applies
         self._publish_event(spec, EpisodeEvent.START, counts, "")
         try:
             self._call("scene/load_object", LoadObject.Request(object_id=spec.object_id))
@@ -172,29 +185,53 @@ class OrchestratorNode(Node):
         return f"decided {decision.predicted}" if decision else "ended without a decision"
 
     def _sense(self, spec: EpisodeSpec, plan: PlanSampling.Response, counts: dict[str, int]) -> None:
-        for index, pose in enumerate(plan.viewpoints.poses):
+        """Take every planned sample: one job per modality, run at once or one after another."""
+        inward = [conversions.inward(normal) for normal in plan.interest_points.normals]
+        points = list(zip(plan.interest_points.points, inward, strict=True))
+        jobs: list[Callable[[], None]] = [
+            lambda: self._capture_views(spec, plan.viewpoints.poses, counts),
+            lambda: self._probe_touch(spec, points, counts),
+            lambda: self._strike(spec, points, counts),
+        ]
+        if not self.config.concurrent_sensing:
+            for job in jobs:
+                job()
+            return
+        futures = [self._sensing.submit(job) for job in jobs]
+        done, _ = wait(futures, return_when=FIRST_EXCEPTION)
+        failed = [future.exception() for future in done if future.exception() is not None]
+        if failed:
+            self._aborting.set()  # the other modalities stop before their next call
+            wait(futures)
+            raise failed[0]
+
+    def _capture_views(self, spec: EpisodeSpec, poses: list, counts: dict[str, int]) -> None:
+        for index, pose in enumerate(poses):
             seed = spec.sample_seed(Sample.MODALITY_VISION, index)
             view = self._call("camera/capture", CaptureView.Request(camera_pose=pose, seed=seed,
                                                                     object_id=spec.object_id))
-            sample = conversions.vision_sample(spec, index, view.pose.pose, view.color, self._now())
-            self._publish_sample(sample)
+            self._publish_sample(conversions.vision_sample(spec, index, view.pose.pose, view.color,
+                                                           self._now()))
             counts[Sample.MODALITY_VISION] += 1
-        points = plan.interest_points
-        for index, (point, normal) in enumerate(zip(points.points, points.normals, strict=True)):
-            inward = conversions.inward(normal)
+
+    def _probe_touch(self, spec: EpisodeSpec, points: list, counts: dict[str, int]) -> None:
+        force = self.config.touch_force_n
+        for index, (point, inward) in enumerate(points):
             touch = self._call("tactile/probe", TactileProbe.Request(
-                point=point, direction=inward, force_n=self.config.touch_force_n,
+                point=point, direction=inward, force_n=force,
                 seed=spec.sample_seed(Sample.MODALITY_TOUCH, index), object_id=spec.object_id))
             self._publish_sample(conversions.probe_sample(
-                spec, index, Sample.MODALITY_TOUCH, point, inward, self.config.touch_force_n, self._now(),
-                image=touch.image))
+                spec, index, Sample.MODALITY_TOUCH, point, inward, force, self._now(), image=touch.image))
             counts[Sample.MODALITY_TOUCH] += 1
+
+    def _strike(self, spec: EpisodeSpec, points: list, counts: dict[str, int]) -> None:
+        force = self.config.strike_force_n
+        for index, (point, inward) in enumerate(points):
             strike = self._call("impact_audio/probe", ImpactProbe.Request(
-                point=point, direction=inward, force_n=self.config.strike_force_n,
+                point=point, direction=inward, force_n=force,
                 seed=spec.sample_seed(Sample.MODALITY_AUDIO, index), object_id=spec.object_id))
             self._publish_sample(conversions.probe_sample(
-                spec, index, Sample.MODALITY_AUDIO, point, inward, self.config.strike_force_n, self._now(),
-                audio=strike.audio))
+                spec, index, Sample.MODALITY_AUDIO, point, inward, force, self._now(), audio=strike.audio))
             counts[Sample.MODALITY_AUDIO] += 1
 
     def _call(self, service: str, request: Any) -> Any:
@@ -202,6 +239,8 @@ class OrchestratorNode(Node):
         client = self._service_clients[service]
         reason = ""
         for attempt in range(1, self.config.max_attempts + 1):
+            if self._aborting.is_set():
+                raise EpisodeAbortedError(f"{service} not called: another modality aborted the episode")
             if not client.wait_for_service(timeout_sec=self.config.service_timeout_s):
                 reason = f"{service} is not available"
             else:
@@ -252,6 +291,11 @@ class OrchestratorNode(Node):
     def _now(self) -> Any:
         return self.get_clock().now().to_msg()
 
+    def destroy_node(self) -> None:
+        self._aborting.set()
+        self._sensing.shutdown(wait=True, cancel_futures=True)
+        super().destroy_node()
+
 
 def wait_for_future(future: Any, timeout_s: float) -> bool:
     """Block this (non-executor) thread until the future is done; False on time-out."""
@@ -263,7 +307,7 @@ def wait_for_future(future: Any, timeout_s: float) -> bool:
 def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
     node = None
-    executor = MultiThreadedExecutor()
+    executor = SingleThreadedExecutor()  # its callbacks are short: responses and decisions
     spinner = threading.Thread(target=executor.spin, daemon=True)
     exit_code = 0
     try:
