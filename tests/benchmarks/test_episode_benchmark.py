@@ -4,13 +4,17 @@ The graph run is the collection cell (recorder, scene, camera, tactile, impact_a
 orchestrator; no classifiers) through scripts/run_cell.py with the orchestrator's study counts
 (attention 4 views and points, random 6). An episode lasts from its START to its END event (the
 orchestrator's stamps); the servers' own time per service comes from the recorded service
-events (REQUEST_RECEIVED to RESPONSE_SENT), camera captures inside a plan counting as the plan's.
+events (REQUEST_RECEIVED to RESPONSE_SENT), camera captures inside a plan counting as the plan's;
+"sensing" is the span from the first capture or probe request to the last answer (the shipped
+orchestrator senses the three modalities at once, so it is less than their sum).
 The in-process run calls the same core classes with the same configs, seeds and counts and no
-ROS: the object library, the attention planner with a renderer-backed capture, the renderer at
-the planned viewpoints, the tactile sensor and modal strike synthesis at the planned points.
-Modal analysis is in both, from the same on-disk cache, warmed by the in-process run first.
-Target (issue 7): graph / in-process median episode time under 1.3 for each strategy. The graph
-runs twice: with the recorder as shipped, and recording each large payload once, uncompressed.
+ROS, one call after another: the object library, the attention planner with a renderer-backed
+capture, the renderer at the planned viewpoints, the tactile sensor and modal strike synthesis
+at the planned points. Modal analysis is in both, from the same on-disk cache, warmed by the
+in-process run first.
+Target (issue 7): graph / in-process median episode time under 1.3 for each strategy, for the cell
+as shipped. For comparison the graph also runs with one request at a time (concurrent_sensing
+false) and with each large payload recorded once, uncompressed ("lean").
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ from cell_runs import END, START, collection_config, episode_settings, read_bag,
 
 from vamat_cell.core.episodes import EpisodeSpec, SampleCounts, plan_episodes  # noqa: E402
 
-OBJECTS = ["study63_000", "study63_001", "study63_002"]
+OBJECTS = [f"study63_{index:03d}" for index in range(6)]
 STRATEGIES = ["attention", "random"]
 COUNTS = {"attention": SampleCounts(4, 4), "random": SampleCounts(6, 6)}  # config/orchestrator.yaml
 TOUCH_FORCE_N, STRIKE_FORCE_N = 10.0, 5.0  # config/orchestrator.yaml
@@ -41,6 +45,8 @@ TARGET_RATIO = 1.3
 PHASE_OF_SERVICE = {"scene/load_object": "load", "attention/plan": "plan", "camera/capture": "captures",
                     "tactile/probe": "touch", "impact_audio/probe": "strikes"}
 PHASES = ("load", "plan", "captures", "touch", "strikes")
+SENSING = ("captures", "touch", "strikes")
+COLUMNS = (*PHASES, "sensing", "other", "total")
 REQUEST_RECEIVED, RESPONSE_SENT = 1, 2  # service_msgs/msg/ServiceEventInfo
 
 
@@ -102,6 +108,7 @@ class InProcessCell:
             synthesize_strike(modes, item.physical, strike.point_m, strike.direction, strike.force_n,
                               self.strike_config, np.random.default_rng(spec.sample_seed("audio", index)))
             timings["strikes"] += time.perf_counter() - start
+        timings["sensing"] = sum(timings[phase] for phase in SENSING)
         return timings
 
     def close(self) -> None:
@@ -129,13 +136,17 @@ def graph_breakdown(bag: Path) -> dict[str, dict[str, float]]:
     for episode_id, (begin, end) in windows.items():
         phases = dict.fromkeys(PHASES, 0.0)
         plans = [(a, b) for a, b in calls["attention/plan"] if begin <= a <= end]
+        sensing: list[tuple[float, float]] = []
         for service, phase in PHASE_OF_SERVICE.items():
             for a, b in calls[service]:
                 inside_plan = service == "camera/capture" and any(p <= a <= q for p, q in plans)
                 if begin <= a <= end and not inside_plan:
                     phases[phase] += b - a
+                    if phase in SENSING:
+                        sensing.append((a, b))
+        phases["sensing"] = max(b for _, b in sensing) - min(a for a, _ in sensing)
         phases["total"] = end - begin
-        phases["other"] = phases["total"] - sum(phases[p] for p in PHASES)
+        phases["other"] = phases["total"] - phases["load"] - phases["plan"] - phases["sensing"]
         result[episode_id] = phases
     return result
 
@@ -147,17 +158,18 @@ def summary(rows: dict[str, dict[str, float]], strategy: str) -> dict[str, float
 
 
 def format_row(name: str, row: dict[str, float]) -> str:
-    return f"{name:<22}" + "".join(f"{row.get(p, 0.0):>10.3f}" for p in (*PHASES, "other", "total"))
+    return f"{name:<22}" + "".join(f"{row.get(p, 0.0):>9.3f}" for p in COLUMNS)
 
 
-#: Recorder overrides: the cell as shipped, and one that records each large payload once (in the
-#: service events and samples, not again on the raw sensor topics) without compression, to show
-#: how much of the graph's overhead is the recording.
-RECORDINGS = {
-    "full": {},
-    "lean": {"compression": "none", "exclude_topics": ["^/camera/color/image_raw", "^/camera/depth/",
-                                                       "^/tactile/image_raw", "^/impact_audio/audio",
-                                                       "^/attention/saliency"]},
+#: Graph variants as run_cell.py --set overrides: the cell as shipped (the target applies to it);
+#: one request at a time; and recording each large payload once (in the service events and
+#: samples, not again on the raw sensor topics) without compression, to show what the recording costs.
+VARIANTS = {
+    "shipped": {},
+    "sequential": {"orchestrator.concurrent_sensing": False},
+    "lean": {"recorder.compression": "none",
+             "recorder.exclude_topics": ["^/camera/color/image_raw", "^/camera/depth/", "^/tactile/image_raw",
+                                         "^/impact_audio/audio", "^/attention/saliency"]},
 }
 
 
@@ -170,6 +182,8 @@ def run_in_process() -> dict[str, dict[str, float]]:
             start = time.perf_counter()
             local[spec.episode_id] = cell.episode(spec)
             local[spec.episode_id]["total"] = time.perf_counter() - start
+            local[spec.episode_id]["other"] = local[spec.episode_id]["total"] - sum(
+                local[spec.episode_id][phase] for phase in PHASES)
     finally:
         cell.close()
     return local
@@ -177,23 +191,23 @@ def run_in_process() -> dict[str, dict[str, float]]:
 
 @pytest.mark.benchmark
 @pytest.mark.timeout(1200)
-@pytest.mark.parametrize("recording", list(RECORDINGS))
-def test_episode_time_through_the_graph_against_one_process(recording: str, tmp_path: Path) -> None:
+@pytest.mark.parametrize("variant", list(VARIANTS))
+def test_episode_time_through_the_graph_against_one_process(variant: str, tmp_path: Path) -> None:
     # The baseline runs just before the graph (the machine's load drifts); it also warms the modal cache.
     in_process = run_in_process()
     config = collection_config(tmp_path / "cell.yaml")
     settings = episode_settings(OBJECTS, STRATEGIES, seed=RUN_SEED,
                                 counts={s: (c.n_views, c.n_points) for s, c in COUNTS.items()})
-    settings += [flag for name, value in RECORDINGS[recording].items()
-                 for flag in ("--set", f"recorder.{name}={json.dumps(value)}")]
+    settings += [flag for name, value in VARIANTS[variant].items()
+                 for flag in ("--set", f"{name}={json.dumps(value)}")]
     started = time.perf_counter()
     run_cell(tmp_path, ["--config", str(config), "--run-id", "bench", *settings], 900.0)
     wall_s = time.perf_counter() - started
     graph = graph_breakdown(tmp_path / "bags" / "bench")
     assert sorted(graph) == sorted(in_process)
 
-    header = f"{'median episode, s':<22}" + "".join(f"{p:>10}" for p in (*PHASES, "other", "total"))
-    lines = [f"\nepisode benchmark, {recording} recording: {len(OBJECTS)} objects x {STRATEGIES}, "
+    header = f"{'median episode, s':<22}" + "".join(f"{p:>9}" for p in COLUMNS)
+    lines = [f"\nepisode benchmark, {variant} cell: {len(OBJECTS)} objects x {STRATEGIES}, "
              f"counts {COUNTS}", header]
     ratios = {}
     for strategy in STRATEGIES:
@@ -206,4 +220,5 @@ def test_episode_time_through_the_graph_against_one_process(recording: str, tmp_
     lines.append(f"all episodes: graph / in-process = {total_ratio:.2f}; whole graph run "
                  f"{wall_s:.1f} s wall (start-up and shutdown included)")
     print("\n".join(lines))
-    assert max(ratios.values()) < TARGET_RATIO, "\n".join(lines)
+    if variant == "shipped":
+        assert max(ratios.values()) < TARGET_RATIO, "\n".join(lines)
