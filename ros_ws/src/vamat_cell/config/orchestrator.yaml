@@ -17,6 +17,7 @@ orchestrator:
     max_attempts: 8           # calls per service before the episode is aborted (back-off: 6.35 s in all)
     concurrent_sensing: true  # sense the three modalities at once (each sensor's requests in order);
                               # false: one request at a time, as one arm carrying every sensor would
+    requests_in_flight: 3     # with concurrent_sensing, requests queued at each sensor (it never waits for us)
     retry_delay_s: 0.05       # first pause between attempts, doubled after each (an object not yet announced)
     wait_for_decision: true   # false when collecting training data without classifiers
     decision_timeout_s: 60.0

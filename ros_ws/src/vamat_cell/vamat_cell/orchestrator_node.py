@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable
+from collections import deque
+from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from typing import Any
@@ -50,6 +51,7 @@ class OrchestratorConfig:
     max_attempts: int
     retry_delay_s: float
     concurrent_sensing: bool
+    requests_in_flight: int
     wait_for_decision: bool
     decision_timeout_s: float
     wait_for_subscribers_s: float
@@ -57,8 +59,8 @@ class OrchestratorConfig:
     fusion_node: str
 
     def validate(self) -> None:
-        if self.max_attempts < 1 or self.retry_delay_s < 0:
-            raise ValueError("max_attempts must be >= 1 and retry_delay_s >= 0")
+        if self.max_attempts < 1 or self.retry_delay_s < 0 or self.requests_in_flight < 1:
+            raise ValueError("max_attempts and requests_in_flight must be >= 1, retry_delay_s >= 0")
         if min(self.touch_force_n, self.strike_force_n, self.service_timeout_s) <= 0:
             raise ValueError("forces and timeouts must be positive")
 
@@ -94,6 +96,7 @@ class OrchestratorNode(Node):
             "attention_views": 4, "attention_points": 4, "random_views": 6, "random_points": 6,
             "run_seed": 0, "touch_force_n": 10.0, "strike_force_n": 5.0, "service_timeout_s": 60.0,
             "max_attempts": 8, "retry_delay_s": 0.05, "concurrent_sensing": True,
+            "requests_in_flight": 3,
             "wait_for_decision": True, "decision_timeout_s": 60.0,
             "wait_for_subscribers_s": 10.0, "recorder_node": "recorder", "fusion_node": "fusion",
         }
@@ -110,7 +113,7 @@ class OrchestratorNode(Node):
             run_seed=value["run_seed"], touch_force_n=value["touch_force_n"],
             strike_force_n=value["strike_force_n"], service_timeout_s=value["service_timeout_s"],
             max_attempts=value["max_attempts"], retry_delay_s=value["retry_delay_s"],
-            concurrent_sensing=value["concurrent_sensing"],
+            concurrent_sensing=value["concurrent_sensing"], requests_in_flight=value["requests_in_flight"],
             wait_for_decision=value["wait_for_decision"],
             decision_timeout_s=value["decision_timeout_s"],
             wait_for_subscribers_s=value["wait_for_subscribers_s"],
@@ -186,12 +189,28 @@ class OrchestratorNode(Node):
 
     def _sense(self, spec: EpisodeSpec, plan: PlanSampling.Response, counts: dict[str, int]) -> None:
         """Take every planned sample: one job per modality, run at once or one after another."""
+        touch_force, strike_force = self.config.touch_force_n, self.config.strike_force_n
         inward = [conversions.inward(normal) for normal in plan.interest_points.normals]
         points = list(zip(plan.interest_points.points, inward, strict=True))
+        seed = spec.sample_seed
+        vision = [CaptureView.Request(camera_pose=pose, seed=seed(Sample.MODALITY_VISION, index),
+                                      object_id=spec.object_id)
+                  for index, pose in enumerate(plan.viewpoints.poses)]
+        touch = [TactileProbe.Request(point=point, direction=direction, force_n=touch_force,
+                                      seed=seed(Sample.MODALITY_TOUCH, index), object_id=spec.object_id)
+                 for index, (point, direction) in enumerate(points)]
+        audio = [ImpactProbe.Request(point=point, direction=direction, force_n=strike_force,
+                                     seed=seed(Sample.MODALITY_AUDIO, index), object_id=spec.object_id)
+                 for index, (point, direction) in enumerate(points)]
         jobs: list[Callable[[], None]] = [
-            lambda: self._capture_views(spec, plan.viewpoints.poses, counts),
-            lambda: self._probe_touch(spec, points, counts),
-            lambda: self._strike(spec, points, counts),
+            lambda: self._take_samples(spec, "camera/capture", vision, counts, lambda index, view: (
+                conversions.vision_sample(spec, index, view.pose.pose, view.color, self._now()))),
+            lambda: self._take_samples(spec, "tactile/probe", touch, counts, lambda index, answer: (
+                conversions.probe_sample(spec, index, Sample.MODALITY_TOUCH, *points[index], touch_force,
+                                         self._now(), image=answer.image))),
+            lambda: self._take_samples(spec, "impact_audio/probe", audio, counts, lambda index, answer: (
+                conversions.probe_sample(spec, index, Sample.MODALITY_AUDIO, *points[index], strike_force,
+                                         self._now(), audio=answer.audio))),
         ]
         if not self.config.concurrent_sensing:
             for job in jobs:
@@ -205,34 +224,62 @@ class OrchestratorNode(Node):
             wait(futures)
             raise failed[0]
 
-    def _capture_views(self, spec: EpisodeSpec, poses: list, counts: dict[str, int]) -> None:
-        for index, pose in enumerate(poses):
-            seed = spec.sample_seed(Sample.MODALITY_VISION, index)
-            view = self._call("camera/capture", CaptureView.Request(camera_pose=pose, seed=seed,
-                                                                    object_id=spec.object_id))
-            self._publish_sample(conversions.vision_sample(spec, index, view.pose.pose, view.color,
-                                                           self._now()))
-            counts[Sample.MODALITY_VISION] += 1
+    def _take_samples(self, spec: EpisodeSpec, service: str, requests: list[Any], counts: dict[str, int],
+                      to_sample: Callable[[int, Any], Sample]) -> None:
+        """Call ``service`` with every request in order and publish each answer as a Sample."""
+        for index, answer in enumerate(self._answers(service, requests)):
+            sample = to_sample(index, answer)
+            self._publish_sample(sample)
+            counts[sample.modality] += 1
 
-    def _probe_touch(self, spec: EpisodeSpec, points: list, counts: dict[str, int]) -> None:
-        force = self.config.touch_force_n
-        for index, (point, inward) in enumerate(points):
-            touch = self._call("tactile/probe", TactileProbe.Request(
-                point=point, direction=inward, force_n=force,
-                seed=spec.sample_seed(Sample.MODALITY_TOUCH, index), object_id=spec.object_id))
-            self._publish_sample(conversions.probe_sample(
-                spec, index, Sample.MODALITY_TOUCH, point, inward, force, self._now(), image=touch.image))
-            counts[Sample.MODALITY_TOUCH] += 1
+    def _answers(self, service: str, requests: list[Any]) -> Iterator[Any]:
+        """Yield each request's successful response, in order.
 
-    def _strike(self, spec: EpisodeSpec, points: list, counts: dict[str, int]) -> None:
-        force = self.config.strike_force_n
-        for index, (point, inward) in enumerate(points):
-            strike = self._call("impact_audio/probe", ImpactProbe.Request(
-                point=point, direction=inward, force_n=force,
-                seed=spec.sample_seed(Sample.MODALITY_AUDIO, index), object_id=spec.object_id))
-            self._publish_sample(conversions.probe_sample(
-                spec, index, Sample.MODALITY_AUDIO, point, inward, force, self._now(), audio=strike.audio))
-            counts[Sample.MODALITY_AUDIO] += 1
+        With concurrent sensing up to ``requests_in_flight`` requests wait at the server, so that
+        it never idles while the orchestrator handles an answer; a request whose queued call
+        failed (or timed out) is called again under ``_call``'s retry policy.
+        """
+        depth = self.config.requests_in_flight if self.config.concurrent_sensing else 1
+        if depth <= 1:
+            yield from (self._call(service, request) for request in requests)
+            return
+        client = self._service_clients[service]
+        waiting = iter(requests)
+        queued: deque[tuple[Any, Any]] = deque()  # (request, its future; None: call it again)
+
+        def top_up() -> None:
+            while len(queued) < depth and (request := next(waiting, None)) is not None:
+                queued.append((request, client.call_async(request) if client.service_is_ready() else None))
+
+        top_up()
+        while queued:
+            request, future = queued.popleft()
+            answer = self._queued_answer(service, future)
+            if answer is None and future is not None and not future.done():  # timed out: the server is gone
+                for index, (other, other_future) in enumerate(queued):
+                    if other_future is not None:
+                        client.remove_pending_request(other_future)
+                    queued[index] = (other, None)
+            top_up()
+            yield answer if answer is not None else self._call(service, request)
+
+    def _queued_answer(self, service: str, future: Any) -> Any | None:
+        """Return the successful response of a queued call, or None (with a warning) to call again."""
+        if future is None:
+            return None
+        if self._aborting.is_set():
+            raise EpisodeAbortedError(f"{service} not called: another modality aborted the episode")
+        if not wait_for_future(future, self.config.service_timeout_s):
+            self._service_clients[service].remove_pending_request(future)
+            reason = f"did not answer within {self.config.service_timeout_s} s"
+        elif future.result() is None:
+            reason = f"call failed: {future.exception()}"
+        elif not getattr(future.result(), "success", True):
+            reason = future.result().message
+        else:
+            return future.result()
+        self.get_logger().warning(f"queued {service} request: {reason}; calling it again")
+        return None
 
     def _call(self, service: str, request: Any) -> Any:
         """Call a service until it answers success, at most max_attempts times."""
