@@ -27,7 +27,7 @@ CONFIG = BagWriterConfig()  # the recorder's defaults
 
 
 def image_messages(count: int, seed: int = 0) -> list[bytes]:
-    """Serialized rgb8 images: a smooth gradient plus seeded noise, so zstd has work to do."""
+    """Serialized rgb8 images: a smooth gradient plus seeded noise, so a compressor has work to do."""
     store = get_typestore(Stores.ROS2_JAZZY)
     types = store.types
     rng = np.random.default_rng(seed)

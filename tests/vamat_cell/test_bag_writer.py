@@ -16,7 +16,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from vamat_cell.core.bag_metadata import QosProfile, qos_profiles_yaml
 from vamat_cell.core.bag_reader import BagReader, schema_types
-from vamat_cell.core.bag_writer import BagExistsError, BagWriter, BagWriterConfig, mcap_path
+from vamat_cell.core.bag_writer import COMPRESSIONS, BagExistsError, BagWriter, BagWriterConfig, mcap_path
 from vamat_cell.core.message_definitions import (
     SEPARATOR,
     InterfaceType,
@@ -62,14 +62,15 @@ def set_bool_event(store, request: bool | None, response: tuple[bool, str] | Non
     return types[EVENT](info=info, request=requests, response=responses)
 
 
-@pytest.fixture
-def recorded(tmp_path: Path) -> tuple[Path, list[tuple[str, str, object, int, int]]]:
-    """A closed bag of strings, images and service events, with what was written into it."""
+@pytest.fixture(params=sorted(COMPRESSIONS))
+def recorded(request: pytest.FixtureRequest,
+             tmp_path: Path) -> tuple[Path, list[tuple[str, str, object, int, int]]]:
+    """A closed bag of strings, images and service events (each chunk compression), with what was written."""
     rng = np.random.default_rng(0)
     events = event_typestore()
     written = []
     qos = [QosProfile(history="keep_last", depth=10, durability="transient_local")]
-    config = BagWriterConfig(chunk_size=4096)
+    config = BagWriterConfig(chunk_size=4096, compression=request.param)
     with BagWriter(tmp_path / "run", config, custom_data={"run_id": "run"}) as writer:
         chatter = writer.add_topic("/chatter", "std_msgs/msg/String", qos)
         camera = writer.add_topic("/camera/color/image_raw", "sensor_msgs/msg/Image")

@@ -8,5 +8,5 @@ recorder:
     discovery_period_s: 0.5     # how often new topics are looked for, s
     queue_depth: 1000           # keep-last depth of each subscription, messages
     chunk_size: 262144          # MCAP chunk size, bytes
-    compression: lz4            # MCAP chunk compression: lz4 (least CPU), zstd (smaller files) or none
+    compression: none           # MCAP chunk compression: none (least CPU while the cell runs), lz4 or zstd (smaller)
     flush_interval_s: 0.5       # flush to disk at least this often, s: a crash loses at most this much

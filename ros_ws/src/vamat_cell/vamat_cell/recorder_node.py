@@ -100,7 +100,7 @@ class RecorderNode(Node):
             "discovery_period_s": (0.5, "how often the graph is searched for new topics, s"),
             "queue_depth": (1000, "keep-last depth of every subscription, messages"),
             "chunk_size": (256 * 1024, "MCAP chunk size, bytes"),
-            "compression": ("lz4", "MCAP chunk compression: lz4 (fast), zstd (smaller) or none"),
+            "compression": ("none", "MCAP chunk compression: none (least CPU), lz4 or zstd (smaller bags)"),
             "flush_interval_s": (0.5, "flush the bag to disk at least this often, s (what a crash can lose)"),
         }
         for name, (default, description) in parameters.items():

@@ -54,7 +54,7 @@ class BagWriterConfig:
     """How the MCAP file is chunked, compressed and flushed."""
 
     chunk_size: int = 256 * 1024  # bytes of messages per chunk before it is written out
-    compression: str = "lz4"  # chunk compression: one of COMPRESSIONS
+    compression: str = "none"  # chunk compression: one of COMPRESSIONS
     flush_interval_s: float = 1.0  # end the chunk in progress at least this often while writing
 
     def __post_init__(self) -> None:
