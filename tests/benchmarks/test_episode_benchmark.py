@@ -14,7 +14,7 @@ at the planned points. Modal analysis is in both, from the same on-disk cache, w
 in-process run first.
 Target (issue 7): graph / in-process median episode time under 1.3 for each strategy, for the cell
 as shipped. For comparison the graph also runs with one request at a time (concurrent_sensing
-false) and with each large payload recorded once, uncompressed ("lean").
+false), with lz4-compressed chunks, and without recording the raw sensor topics ("lean").
 """
 
 from __future__ import annotations
@@ -162,13 +162,13 @@ def format_row(name: str, row: dict[str, float]) -> str:
 
 
 #: Graph variants as run_cell.py --set overrides: the cell as shipped (the target applies to it);
-#: one request at a time; and recording each large payload once (in the service events and
-#: samples, not again on the raw sensor topics) without compression, to show what the recording costs.
+#: one request at a time; lz4-compressed chunks; and recording each large payload twice (in the
+#: service events and samples, not again on the raw sensor topics), to show what recording costs.
 VARIANTS = {
     "shipped": {},
     "sequential": {"orchestrator.concurrent_sensing": False},
-    "lean": {"recorder.compression": "none",
-             "recorder.exclude_topics": ["^/camera/color/image_raw", "^/camera/depth/", "^/tactile/image_raw",
+    "lz4": {"recorder.compression": "lz4"},
+    "lean": {"recorder.exclude_topics": ["^/camera/color/image_raw", "^/camera/depth/", "^/tactile/image_raw",
                                          "^/impact_audio/audio", "^/attention/saliency"]},
 }
 
