@@ -7,11 +7,11 @@ orchestrator's stamps); the servers' own time per service comes from the recorde
 events (REQUEST_RECEIVED to RESPONSE_SENT), camera captures inside a plan counting as the plan's;
 "sensing" is the span from the first capture or probe request to the last answer (the shipped
 orchestrator senses the three modalities at once, so it is less than their sum).
-The in-process run calls the same core classes with the same configs, seeds and counts and no
-ROS, one call after another: the object library, the attention planner with a renderer-backed
-capture, the renderer at the planned viewpoints, the tactile sensor and modal strike synthesis
-at the planned points. Modal analysis is in both, from the same on-disk cache, warmed by the
-in-process run first.
+The in-process run (once before and once after the graph run, both counted) calls the same core
+classes with the same configs, seeds and counts and no ROS, one call after another: the object
+library, the attention planner with a renderer-backed capture, the renderer at the planned
+viewpoints, the tactile sensor and modal strike synthesis at the planned points. Modal analysis
+is in both, from the same on-disk cache, warmed by the first in-process run.
 Target (issue 7): graph / in-process median episode time under 1.3 for each strategy, for the cell
 as shipped. For comparison the graph also runs with one request at a time (concurrent_sensing
 false), with lz4-compressed chunks, and without recording the raw sensor topics ("lean").
@@ -153,7 +153,7 @@ def graph_breakdown(bag: Path) -> dict[str, dict[str, float]]:
 
 def summary(rows: dict[str, dict[str, float]], strategy: str) -> dict[str, float]:
     """Median of every phase over the episodes of one strategy."""
-    chosen = [row for episode_id, row in rows.items() if episode_id.endswith(f":{strategy}")]
+    chosen = [row for episode_id, row in rows.items() if episode_id.split("#")[0].endswith(f":{strategy}")]
     return {phase: statistics.median(row[phase] for row in chosen) for phase in chosen[0]}
 
 
@@ -193,8 +193,8 @@ def run_in_process() -> dict[str, dict[str, float]]:
 @pytest.mark.timeout(1200)
 @pytest.mark.parametrize("variant", list(VARIANTS))
 def test_episode_time_through_the_graph_against_one_process(variant: str, tmp_path: Path) -> None:
-    # The baseline runs just before the graph (the machine's load drifts); it also warms the modal cache.
-    in_process = run_in_process()
+    # The baseline runs just before the graph (it also warms the modal cache) and again after it.
+    before = run_in_process()
     config = collection_config(tmp_path / "cell.yaml")
     settings = episode_settings(OBJECTS, STRATEGIES, seed=RUN_SEED,
                                 counts={s: (c.n_views, c.n_points) for s, c in COUNTS.items()})
@@ -204,7 +204,10 @@ def test_episode_time_through_the_graph_against_one_process(variant: str, tmp_pa
     run_cell(tmp_path, ["--config", str(config), "--run-id", "bench", *settings], 900.0)
     wall_s = time.perf_counter() - started
     graph = graph_breakdown(tmp_path / "bags" / "bench")
-    assert sorted(graph) == sorted(in_process)
+    assert sorted(graph) == sorted(before)
+    # The in-process baseline runs again after the graph; both runs count, so the machine's
+    # drift during the graph run weighs on both sides alike.
+    in_process = {**before, **{f"{key}#after": row for key, row in run_in_process().items()}}
 
     header = f"{'median episode, s':<22}" + "".join(f"{p:>9}" for p in COLUMNS)
     lines = [f"\nepisode benchmark, {variant} cell: {len(OBJECTS)} objects x {STRATEGIES}, "
@@ -216,7 +219,7 @@ def test_episode_time_through_the_graph_against_one_process(variant: str, tmp_pa
         lines += [format_row(f"{strategy} graph", through_graph), format_row(f"{strategy} in-process", local),
                   f"{strategy}: graph / in-process = {ratios[strategy]:.2f} (target < {TARGET_RATIO})"]
     total_ratio = (sum(row["total"] for row in graph.values())
-                   / sum(row["total"] for row in in_process.values()))
+                   / (sum(row["total"] for row in in_process.values()) / 2))
     lines.append(f"all episodes: graph / in-process = {total_ratio:.2f}; whole graph run "
                  f"{wall_s:.1f} s wall (start-up and shutdown included)")
     print("\n".join(lines))
