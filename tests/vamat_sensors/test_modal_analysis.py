@@ -135,6 +135,16 @@ def test_stiffness_follows_the_cube_law_above_the_floor() -> None:
     assert modal_analysis.stiffness_scale(phi) == pytest.approx(expected)
 
 
+def test_modes_do_not_depend_on_earlier_solves() -> None:
+    # The square bar has pairs of equal-frequency bending modes; their basis must not vary with
+    # what ARPACK solved before in the same process.
+    first = compute_modes(bar(), STEEL, 20, n_modes=8)
+    compute_modes(trimesh.creation.box((0.1, 0.05, 0.02)), STEEL, 12, n_modes=4)
+    again = compute_modes(bar(), STEEL, 20, n_modes=8)
+    np.testing.assert_array_equal(again.frequencies_hz, first.frequencies_hz)
+    np.testing.assert_array_equal(again.mode_shapes, first.mode_shapes)
+
+
 def test_frequency_ratio_of_two_materials_follows_sqrt_e_over_rho() -> None:
     steel = compute_modes(bar(), STEEL, 40, n_modes=10)
     alloy = compute_modes(bar(), LIGHT_ALLOY, 40, n_modes=10)

@@ -37,7 +37,7 @@ __all__ = ["CODE_VERSION", "ModalAnalysisError", "ModalCache", "ModalModel", "ca
 LOG = logging.getLogger(__name__)
 
 #: Bump when a change alters computed modes, so stale cache entries are not reused.
-CODE_VERSION = "modal-5"
+CODE_VERSION = "modal-6"
 #: Eigenvalues below this (rad/s)^2 are rigid-body modes (1 Hz).
 RIGID_LAMBDA = (2.0 * np.pi * 1.0) ** 2
 #: Below this solid fraction a voxel's stiffness stops following the cube law (see stiffness_scale).
@@ -108,8 +108,11 @@ def compute_modes(mesh: trimesh.Trimesh, material: PhysicalMaterial, resolution:
         # on a loaded machine; the sparse factorisation is single-threaded anyway.
         with threadpool_limits(limits=1, user_api="blas"):
             inverse = shift_invert_operator(stiffness, mass, sigma, node_ijk)
+            # A seeded start vector: ARPACK's own is drawn from a generator whose state depends on
+            # earlier calls, which turns the basis of equal-frequency modes run-dependent.
+            start = np.random.default_rng(0).standard_normal(stiffness.shape[0])
             eigenvalues, vectors = spla.eigsh(stiffness, k=k_total, M=mass, sigma=sigma, which="LM",
-                                              OPinv=inverse)
+                                              OPinv=inverse, v0=start)
     except (spla.ArpackNoConvergence, RuntimeError) as error:
         raise ModalAnalysisError(f"eigen-solve failed: {error}") from error
     order = np.argsort(eigenvalues)
