@@ -170,8 +170,7 @@ def test_a_modality_that_keeps_failing_aborts_its_episode_and_the_run_goes_on(tm
     # Every touch is refused (force above the tactile node's maximum): while vision and audio are
     # sensed at once, each episode must abort with tactile's reason, and every episode must end.
     objects = LIVE_OBJECTS[:1]
-    config = collection_config(tmp_path / "cell.yaml", touch_force_n=500.0, max_attempts=2,
-                               retry_delay_s=0.01)
+    config = collection_config(tmp_path / "cell.yaml", touch_force_n=500.0)
     run = run_cell(tmp_path, ["--config", str(config), "--run-id", "refused",
                               *episode_settings(objects, STRATEGIES)], RUN_TIMEOUT_S)
     contents = read_bag(tmp_path / "bags" / "refused")

@@ -59,7 +59,7 @@ def test_samples_become_votes_and_a_decision(start_node, ros_client, vision_chec
                 and ros_client.node.count_publishers("/classify/vision/votes") >= 1)
 
     ros_client.wait_for(connected, 60.0, f"classify nodes\n{classifier.log()}\n{fusion.log()}")
-    time.sleep(0.5)  # let the reverse (vote, decision) subscriptions match too
+    time.sleep(2.0)  # let the reverse (vote, decision) subscriptions match too: slower on a loaded machine
     rng = np.random.default_rng(0)
     episodes.publish(EpisodeEvent(episode_id="ep1", object_id="o1", strategy="random",
                                   event=EpisodeEvent.START))
