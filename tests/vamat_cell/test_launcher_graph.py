@@ -4,19 +4,16 @@ from __future__ import annotations
 
 import re
 import signal
-import subprocess
 import sys
-import threading
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 import yaml
+from cell_runs import CellRun
 from std_srvs.srv import Trigger
 
 REPO = Path(__file__).resolve().parents[2]
-RUN_CELL = REPO / "scripts" / "run_cell.py"
 TEST_NODE = REPO / "tests" / "nodes" / "launcher_test_node.py"
 UP_TIMEOUT_S = 90.0
 
@@ -35,52 +32,16 @@ def running(pid: int) -> bool:
         return False
 
 
-class CellRun:
-    """run_cell.py as a subprocess, its merged output collected line by line."""
+def launch(tmp_path: Path, nodes: list[dict], *args: str, **settings: object) -> CellRun:
+    """Start run_cell.py on a cell of ``nodes`` (run id ``test``) with cell-wide ``settings``."""
+    config = tmp_path / "cell.yaml"
+    cell = {"sigint_timeout_s": 5, "sigterm_timeout_s": 5, **settings, "nodes": nodes}
+    config.write_text(yaml.safe_dump({"cell": cell}))
+    return CellRun(tmp_path, ["--config", str(config), "--run-id", "test", *args])
 
-    def __init__(self, tmp_path: Path, nodes: list[dict], *args: str, **settings: object) -> None:
-        config = tmp_path / "cell.yaml"
-        cell = {"sigint_timeout_s": 5, "sigterm_timeout_s": 5, **settings, "nodes": nodes}
-        config.write_text(yaml.safe_dump({"cell": cell}))
-        self.run_path = tmp_path / "runs" / "test"
-        self.lines: list[str] = []
-        command = [sys.executable, str(RUN_CELL), "--config", str(config), "--run-id", "test", *args]
-        self.process = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.PIPE,
-                                        stderr=subprocess.STDOUT, text=True)
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
 
-    def _read(self) -> None:
-        assert self.process.stdout is not None
-        for line in self.process.stdout:
-            self.lines.append(line.rstrip("\n"))
-
-    def output(self) -> str:
-        return "\n".join(self.lines)
-
-    def wait_for_line(self, text: str, timeout_s: float = UP_TIMEOUT_S) -> None:
-        deadline = time.monotonic() + timeout_s
-        while not any(text in line for line in self.lines):
-            if time.monotonic() > deadline or self.process.poll() is not None:
-                time.sleep(0.2)
-                pytest.fail(f"no line with {text!r} in the launcher's output:\n{self.output()}")
-            time.sleep(0.05)
-
-    def wait(self, timeout_s: float = UP_TIMEOUT_S) -> int:
-        try:
-            code = self.process.wait(timeout=timeout_s)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
-            pytest.fail(f"the launcher did not end within {timeout_s} s:\n{self.output()}")
-        self._reader.join(timeout=5)
-        return code
-
-    def pids(self) -> dict[str, list[int]]:
-        """Return every pid the launcher reported starting, per node (respawns included)."""
-        found: dict[str, list[int]] = {}
-        for name, pid in re.findall(r"started (\w+) \(pid (\d+)\)", self.output()):
-            found.setdefault(name, []).append(int(pid))
-        return found
+def run_path(run: CellRun) -> Path:
+    return run.cwd / "runs" / "test"
 
 
 @pytest.fixture
@@ -89,28 +50,26 @@ def cell_runs() -> Iterator[list[CellRun]]:
     runs: list[CellRun] = []
     yield runs
     for run in runs:
-        if run.process.poll() is None:
-            run.process.send_signal(signal.SIGINT)
-            run.wait(30)
+        run.kill()
 
 
 def test_start_and_stop_leave_no_process(tmp_path: Path, ros_domain: int, ros_client, cell_runs) -> None:
     nodes = [cell_node("alpha", "--spawn-child", wait_for_services=["~/trigger"]),
              cell_node("beta", wait_for_services=["~/trigger"])]
-    run = CellRun(tmp_path, nodes, "--domain-id", str(ros_domain), namespace="/cell")
+    run = launch(tmp_path, nodes, "--domain-id", str(ros_domain), namespace="/cell")
     cell_runs.append(run)
-    run.wait_for_line("cell up: 2 nodes")
+    run.wait_for_line("cell up: 2 nodes", UP_TIMEOUT_S)
     response = ros_client.call(Trigger, "/cell/alpha/trigger", Trigger.Request(), timeout_s=30)
     assert response.success and response.message == "alpha"
     child = int(re.search(r"\[alpha\] child pid (\d+)", run.output()).group(1))
     pids = [pid for started in run.pids().values() for pid in started] + [child]
     assert len(pids) == 3 and all(running(pid) for pid in pids)
     run.process.send_signal(signal.SIGINT)
-    assert run.wait() == 0, run.output()
+    assert run.finish(UP_TIMEOUT_S) == 0, run.output()
     assert not [pid for pid in pids if running(pid)], f"left behind:\n{run.output()}"
     assert "[beta] [INFO]" in run.output() and "serving /cell/beta/trigger" in run.output()
-    assert "serving /cell/alpha/trigger" in (run.run_path / "logs" / "alpha.log").read_text()
-    assert yaml.safe_load((run.run_path / "cell.yaml").read_text())["domain_id"] == ros_domain
+    assert "serving /cell/alpha/trigger" in (run_path(run) / "logs" / "alpha.log").read_text()
+    assert yaml.safe_load((run_path(run) / "cell.yaml").read_text())["domain_id"] == ros_domain
 
 
 @pytest.mark.parametrize("respawn", [False, True])
@@ -119,9 +78,9 @@ def test_a_crashing_node_is_reported_and_respawned_when_configured(tmp_path: Pat
     nodes = [cell_node("steady", wait_for_services=["~/trigger"]),
              cell_node("crasher", "--exit-after", "1", "--exit-code", "3", respawn=respawn, max_respawns=1,
                        respawn_delay_s=0.2)]
-    run = CellRun(tmp_path, nodes)
+    run = launch(tmp_path, nodes)
     cell_runs.append(run)
-    assert run.wait() == 1, run.output()
+    assert run.finish(UP_TIMEOUT_S) == 1, run.output()
     output = run.output()
     assert "node 'crasher' exited unexpectedly with exit code 3" in output
     assert re.search(r"\| .*\[crasher\]: about to exit with code 3", output), "the report shows the tail"
@@ -135,26 +94,26 @@ def test_only_and_serve_start_a_subset_and_sigint_escalates_to_sigkill(tmp_path:
     nodes = [cell_node("stubborn", "--ignore-signals", wait_for_services=["~/trigger"]),
              cell_node("other", "--exit-after", "0.1"),
              cell_node("episodes", "--exit-after", "0.1", exit_stops_cell=True, serve=False)]
-    run = CellRun(tmp_path, nodes, "--only", "stubborn,episodes", "--serve", sigint_timeout_s=1,
+    run = launch(tmp_path, nodes, "--only", "stubborn,episodes", "--serve", sigint_timeout_s=1,
                   sigterm_timeout_s=1)
     cell_runs.append(run)
-    run.wait_for_line("cell up: 1 nodes")
+    run.wait_for_line("cell up: 1 nodes", UP_TIMEOUT_S)
     run.process.send_signal(signal.SIGTERM)
-    assert run.wait() == 0, run.output()
+    assert run.finish(UP_TIMEOUT_S) == 0, run.output()
     output = run.output()
     assert "stubborn still running after SIGINT: sending SIGTERM" in output
     assert "stubborn still running after SIGTERM: sending SIGKILL" in output
     assert list(run.pids()) == ["stubborn"] and not running(run.pids()["stubborn"][0])
-    assert not (run.run_path / "logs" / "other.log").exists()
+    assert not (run_path(run) / "logs" / "other.log").exists()
     assert "serving until Ctrl-C (no episodes)" in output
 
 
 def test_waiting_for_a_missing_service_times_out_naming_it(tmp_path: Path, cell_runs) -> None:
     nodes = [cell_node("alpha", wait_for_services=["~/trigger", "missing/service"]),
              {"name": "driver", "external": True, "wait_for_topics": ["camera/image_raw"]}]
-    run = CellRun(tmp_path, nodes, startup_timeout_s=4)
+    run = launch(tmp_path, nodes, startup_timeout_s=4)
     cell_runs.append(run)
-    assert run.wait() == 1, run.output()
+    assert run.finish(UP_TIMEOUT_S) == 1, run.output()
     assert ("did not come up within 4 s: missing service /missing/service (of node 'alpha'); "
             "topic /camera/image_raw (of node 'driver' (external))") in run.output()
     assert "/alpha/trigger" not in run.output().split("missing service")[1]
@@ -164,8 +123,8 @@ def test_waiting_for_a_missing_service_times_out_naming_it(tmp_path: Path, cell_
 def test_the_node_that_ends_the_run_sets_the_exit_code(tmp_path: Path, cell_runs) -> None:
     nodes = [cell_node("steady"), cell_node("orchestrator", "--exit-after", "1", "--exit-code", "5",
                                              exit_stops_cell=True)]
-    run = CellRun(tmp_path, nodes)
+    run = launch(tmp_path, nodes)
     cell_runs.append(run)
-    assert run.wait() == 5, run.output()
+    assert run.finish(UP_TIMEOUT_S) == 5, run.output()
     assert "node 'orchestrator' finished with exit code 5: stopping the cell" in run.output()
     assert not running(run.pids()["steady"][0])

@@ -92,12 +92,13 @@ class AttentionNode(Node):
         self._planner = AttentionPlanner(self.config.planner)
         self._object: tuple[str, object] | None = None  # (object_id, trimesh mesh)
 
-        self._io_group = io_group = ReentrantCallbackGroup()
+        self._io_group = ReentrantCallbackGroup()  # camera answers and timers, served while a plan awaits
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.create_subscription(ObjectInfo, "scene/object", self._on_object, latched,
-                                 callback_group=io_group)
-        self._camera = self.create_client(CaptureView, self.config.camera_service, callback_group=io_group)
+                                 callback_group=self._io_group)
+        self._camera = self.create_client(CaptureView, self.config.camera_service,
+                                          callback_group=self._io_group)
         self._points_pub = self.create_publisher(InterestPoints, "attention/interest_points", latched)
         self._viewpoints_pub = self.create_publisher(Viewpoints, "attention/viewpoints", latched)
         self._markers_pub = self.create_publisher(MarkerArray, "attention/markers", latched)
