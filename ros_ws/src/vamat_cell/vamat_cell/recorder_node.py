@@ -16,6 +16,7 @@ from pathlib import Path
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -143,9 +144,12 @@ class RecorderNode(Node):
             self._skip(topic, f"its type {type_name} is unavailable: {error}")
             return
         qos = adapted_qos(offers)
+        # The QoS requested is what every publisher offers, so rclpy's default QoS event handlers
+        # (two per subscription) would only add to the wait set the executor rebuilds per message.
         self._recorded[topic] = self.create_subscription(
             message_class, topic, functools.partial(self._on_message, channel),
-            requested_profile(qos, self.config.queue_depth), raw=True)
+            requested_profile(qos, self.config.queue_depth), raw=True,
+            event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
         self.get_logger().info(f"recording {topic} ({type_name}, {qos.reliability}, {qos.durability})")
 
     def _skip(self, topic: str, reason: str) -> None:

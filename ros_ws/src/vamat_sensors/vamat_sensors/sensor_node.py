@@ -22,8 +22,10 @@ from rclpy.service import Service
 from rclpy.service_introspection import ServiceIntrospectionState
 
 from vamat_msgs.msg import ObjectInfo
+from vamat_sensors.conversions import ConversionError
 from vamat_sensors.core.object_library import load_object_set
 from vamat_sensors.core.scene_object import SceneObject, wrong_object
+from vamat_sensors.scene_conversions import read_announcement
 
 #: scene/object is latched: a node that starts later still learns the current object.
 LATCHED = QoSProfile(
@@ -48,10 +50,14 @@ class SimulatedSensorNode(Node):
         self._announced = ""  # id of the last object scene/object announced
 
     def follow_scene(self, object_set: str) -> None:
-        """Load ``object_set`` and track the object that ``scene/object`` announces."""
+        """Load ``object_set`` and track the object that ``scene/object`` announces.
+
+        The announcement is taken raw: this node has the mesh already, and converting it would
+        cost milliseconds at the start of every episode.
+        """
         self._object_set = object_set
         self.objects = load_object_set(object_set)
-        self.create_subscription(ObjectInfo, "scene/object", self._on_object, LATCHED)
+        self.create_subscription(ObjectInfo, "scene/object", self._on_object, LATCHED, raw=True)
 
     def on_new_object(self, scene_object: SceneObject) -> None:
         """Prepare for a newly announced object (e.g. start its modal analysis); a hook."""
@@ -88,7 +94,12 @@ class SimulatedSensorNode(Node):
         self.get_logger().warning(f"request refused: {reason}")
         return response
 
-    def _on_object(self, msg: ObjectInfo) -> None:
+    def _on_object(self, data: bytes) -> None:
+        try:
+            msg = read_announcement(data)
+        except ConversionError as error:
+            self.get_logger().error(f"unreadable scene/object announcement ignored: {error}")
+            return
         self._announced = msg.object_id
         scene_object = self.objects.get(msg.object_id)
         if scene_object is None:
