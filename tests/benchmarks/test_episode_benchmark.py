@@ -7,14 +7,16 @@ orchestrator's stamps); the servers' own time per service comes from the recorde
 events (REQUEST_RECEIVED to RESPONSE_SENT), camera captures inside a plan counting as the plan's;
 "sensing" is the span from the first capture or probe request to the last answer (the shipped
 orchestrator senses the three modalities at once, so it is less than their sum).
-The in-process run (once before and once after the graph run, both counted) calls the same core
-classes with the same configs, seeds and counts and no ROS, one call after another: the object
-library, the attention planner with a renderer-backed capture, the renderer at the planned
-viewpoints, the tactile sensor and modal strike synthesis at the planned points. Modal analysis
-is in both, from the same on-disk cache, warmed by the first in-process run.
-Target (issue 7): graph / in-process median episode time under 1.3 for each strategy, for the cell
-as shipped. For comparison the graph also runs with one request at a time (concurrent_sensing
-false), with lz4-compressed chunks, and without recording the raw sensor topics ("lean").
+The in-process run calls the same core classes with the same configs, seeds and counts and no
+ROS, one call after another: the object library, the attention planner with a renderer-backed
+capture, the renderer at the planned viewpoints, the tactile sensor and modal strike synthesis at
+the planned points. Modal analysis is in both, from the same on-disk cache, warmed by the first
+in-process run.
+Each round runs the in-process work, the graph, and the in-process work again (both in-process
+runs count); a round's ratio is the graph's median episode over the in-process median. Target
+(issue 7): the median round's ratio under 1.3 for each strategy, for the cell as shipped. For
+comparison the graph also runs with one request at a time (concurrent_sensing false), with
+lz4-compressed chunks, and without recording the raw sensor topics ("lean").
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ TOUCH_FORCE_N, STRIKE_FORCE_N = 10.0, 5.0  # config/orchestrator.yaml
 RUN_SEED = 0
 PROBE_LIMITS = {"max_force_n": 100.0, "tolerance_m": 0.001}  # config/tactile.yaml, config/impact_audio.yaml
 TARGET_RATIO = 1.3
+ROUNDS = 3  # the machine's speed drifts from minute to minute; the median round counts
 PHASE_OF_SERVICE = {"scene/load_object": "load", "attention/plan": "plan", "camera/capture": "captures",
                     "tactile/probe": "touch", "impact_audio/probe": "strikes"}
 PHASES = ("load", "plan", "captures", "touch", "strikes")
@@ -189,39 +192,52 @@ def run_in_process() -> dict[str, dict[str, float]]:
     return local
 
 
-@pytest.mark.benchmark
-@pytest.mark.timeout(1200)
-@pytest.mark.parametrize("variant", list(VARIANTS))
-def test_episode_time_through_the_graph_against_one_process(variant: str, tmp_path: Path) -> None:
-    # The baseline runs just before the graph (it also warms the modal cache) and again after it.
+def measure_round(variant: str, work_dir: Path) -> tuple[dict, dict, float]:
+    """Run in-process, the graph, in-process again; return both sides' episodes and the graph's wall time.
+
+    Both in-process runs count, so the machine's drift during the graph run weighs on both sides alike.
+    """
     before = run_in_process()
-    config = collection_config(tmp_path / "cell.yaml")
+    work_dir.mkdir()
+    config = collection_config(work_dir / "cell.yaml")
     settings = episode_settings(OBJECTS, STRATEGIES, seed=RUN_SEED,
                                 counts={s: (c.n_views, c.n_points) for s, c in COUNTS.items()})
     settings += [flag for name, value in VARIANTS[variant].items()
                  for flag in ("--set", f"{name}={json.dumps(value)}")]
     started = time.perf_counter()
-    run_cell(tmp_path, ["--config", str(config), "--run-id", "bench", *settings], 900.0)
+    run_cell(work_dir, ["--config", str(config), "--run-id", "bench", *settings], 900.0)
     wall_s = time.perf_counter() - started
-    graph = graph_breakdown(tmp_path / "bags" / "bench")
+    graph = graph_breakdown(work_dir / "bags" / "bench")
     assert sorted(graph) == sorted(before)
-    # The in-process baseline runs again after the graph; both runs count, so the machine's
-    # drift during the graph run weighs on both sides alike.
     in_process = {**before, **{f"{key}#after": row for key, row in run_in_process().items()}}
+    return graph, in_process, wall_s
 
+
+@pytest.mark.benchmark
+@pytest.mark.timeout(1800)
+@pytest.mark.parametrize("variant", list(VARIANTS))
+def test_episode_time_through_the_graph_against_one_process(variant: str, tmp_path: Path) -> None:
     header = f"{'median episode, s':<22}" + "".join(f"{p:>9}" for p in COLUMNS)
     lines = [f"\nepisode benchmark, {variant} cell: {len(OBJECTS)} objects x {STRATEGIES}, "
-             f"counts {COUNTS}", header]
-    ratios = {}
-    for strategy in STRATEGIES:
-        through_graph, local = summary(graph, strategy), summary(in_process, strategy)
-        ratios[strategy] = through_graph["total"] / local["total"]
-        lines += [format_row(f"{strategy} graph", through_graph), format_row(f"{strategy} in-process", local),
-                  f"{strategy}: graph / in-process = {ratios[strategy]:.2f} (target < {TARGET_RATIO})"]
-    total_ratio = (sum(row["total"] for row in graph.values())
-                   / (sum(row["total"] for row in in_process.values()) / 2))
-    lines.append(f"all episodes: graph / in-process = {total_ratio:.2f}; whole graph run "
-                 f"{wall_s:.1f} s wall (start-up and shutdown included)")
+             f"counts {COUNTS}, {ROUNDS} rounds"]
+    ratios: dict[str, list[float]] = {strategy: [] for strategy in STRATEGIES}
+    for index in range(1, ROUNDS + 1):
+        graph, in_process, wall_s = measure_round(variant, tmp_path / f"round{index}")
+        lines += [f"round {index}:", header]
+        for strategy in STRATEGIES:
+            through_graph, local = summary(graph, strategy), summary(in_process, strategy)
+            ratios[strategy].append(through_graph["total"] / local["total"])
+            lines += [format_row(f"{strategy} graph", through_graph),
+                      format_row(f"{strategy} in-process", local),
+                      f"{strategy}: graph / in-process = {ratios[strategy][-1]:.2f}"]
+        total_ratio = (sum(row["total"] for row in graph.values())
+                       / (sum(row["total"] for row in in_process.values()) / 2))
+        lines.append(f"all episodes: graph / in-process = {total_ratio:.2f}; whole graph run "
+                     f"{wall_s:.1f} s wall (start-up and shutdown included)")
+    medians = {strategy: statistics.median(values) for strategy, values in ratios.items()}
+    lines += [f"{strategy}: median over rounds graph / in-process = {medians[strategy]:.2f} "
+              f"(rounds {', '.join(f'{r:.2f}' for r in ratios[strategy])}; target < {TARGET_RATIO})"
+              for strategy in STRATEGIES]
     print("\n".join(lines))
     if variant == "shipped":
-        assert max(ratios.values()) < TARGET_RATIO, "\n".join(lines)
+        assert max(medians.values()) < TARGET_RATIO, "\n".join(lines)
