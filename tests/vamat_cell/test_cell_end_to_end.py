@@ -17,6 +17,7 @@ import signal
 from dataclasses import dataclass
 from pathlib import Path
 
+import foxglove_readers
 import numpy as np
 import pytest
 from cell_runs import (
@@ -110,6 +111,19 @@ def test_a_cell_run_decides_every_object_and_its_bag_is_consistent(live: LiveRun
     assert [(r.episode_id, r.outcome) for r in results] == [(e, "decided") for e in expected]
     assert all(r.truth is not None and set(r.modality_predictions) == set(MODALITIES) for r in results)
     assert all(f"{m}_classifier" in live.output for m in MODALITIES)
+
+
+def test_the_live_bag_decodes_with_foxglove_readers(live: LiveRun) -> None:
+    code, report = foxglove_readers.decode_bag(next(live.bag.glob("*.mcap")))
+    assert code == 0 and report["failures"] == {}, report["failures"]
+    topics = report["topics"]
+    assert report["profile"] == "ros2"
+    assert report["statistics"] == sum(topic["messages"] for topic in topics.values())
+    for topic in ("/camera/color/image_raw", "/attention/saliency", "/tactile/image_raw"):
+        assert topics[topic]["sample"].startswith("rgb8 "), (topic, topics[topic])
+    assert topics["/camera/depth/image_rect_raw"]["sample"].startswith("32FC1 ")
+    assert topics["/attention/markers"]["sample"].endswith(" markers")
+    assert topics["/fusion/decision"]["messages"] == len(read_bag(live.bag).decisions)
 
 
 def test_replaying_the_live_bag_decides_what_the_live_run_decided(live: LiveRun) -> None:
