@@ -33,10 +33,14 @@ def installed_readers() -> tuple[str, Path]:
         cache.mkdir(parents=True, exist_ok=True)
         for name in PACKAGE_FILES:
             shutil.copy(FOXGLOVE / name, cache / name)
-        result = subprocess.run([npm, "ci", "--no-audit", "--no-fund"], cwd=cache, capture_output=True,
-                                text=True, timeout=600)
+        command = [npm, "ci", "--no-audit", "--no-fund", "--fetch-retries=2", "--fetch-timeout=30000"]
+        try:
+            result = subprocess.run(command, cwd=cache, capture_output=True, text=True, timeout=300)
+        except subprocess.TimeoutExpired:
+            pytest.skip("npm could not install Foxglove's readers within 300 s (no registry?)")
         if result.returncode != 0:
-            pytest.skip(f"npm could not install Foxglove's readers: {result.stderr[-800:]}")
+            pytest.skip("npm could not install Foxglove's readers: "
+                        + " / ".join(result.stderr.strip().splitlines()[:3]))
         installed.touch()
     shutil.copy(FOXGLOVE / "check_bag.js", cache / "check_bag.js")
     return node, cache
