@@ -5,9 +5,10 @@
    mesh becomes thousands of Python objects, for three objects of the default set.
 2. The recorder takes every message raw. Its subscriptions carry no QoS event handlers; the
    baseline is the same subscriptions with rclpy's two default handlers each, in the same run:
-   a publisher process sends bursts on 25 topics, and the CPU time of this process per message
+   a publisher process sends bursts on 25 topics, and the spinning thread's CPU time per message
    received is compared.
-Times are process CPU time, so other jobs on a shared machine count less.
+Times are CPU times (of the process, or of the spinning thread), so other jobs on a shared
+machine count less.
 """
 
 from __future__ import annotations
@@ -72,13 +73,13 @@ PUBLISHER = textwrap.dedent(f"""
 """)
 
 
-def subscription_cpu_ms(context, domain_name: str, callbacks) -> tuple[float, int]:
+def subscription_cpu_ms(context, node_name: str, callbacks) -> tuple[float, int]:
     """CPU ms of this thread per message for 25 raw subscriptions fed by a burst publisher; messages."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from std_msgs.msg import String
 
-    node = rclpy.create_node(domain_name, context=context)
+    node = rclpy.create_node(node_name, context=context)
     executor = SingleThreadedExecutor(context=context)
     received = [0]
 

@@ -96,27 +96,28 @@ class SimulatedSensorNode(Node):
 
     def _on_object(self, data: bytes) -> None:
         try:
-            msg = read_announcement(data)
+            announcement = read_announcement(data)
         except ConversionError as error:
             self.get_logger().error(f"unreadable scene/object announcement ignored: {error}")
             return
-        self._announced = msg.object_id
-        scene_object = self.objects.get(msg.object_id)
+        self._announced = announcement.object_id
+        scene_object = self.objects.get(announcement.object_id)
         if scene_object is None:
             self.current = None
             self.get_logger().warning(
-                f"scene announced '{msg.object_id}', which is not in object set '{self._object_set}'"
+                f"scene announced '{announcement.object_id}', which is not in object set '{self._object_set}'"
             )
             return
-        if abs(scene_object.bounding_radius_m - msg.bounding_radius_m) > 1e-6:
+        if abs(scene_object.bounding_radius_m - announcement.bounding_radius_m) > 1e-6:
             self.get_logger().warning(
-                f"'{msg.object_id}' differs from the scene's ({scene_object.bounding_radius_m:.4f} m vs "
-                f"{msg.bounding_radius_m:.4f} m bounding radius): do the scene and this node load one set?"
+                f"'{announcement.object_id}' differs from the scene's "
+                f"({scene_object.bounding_radius_m:.4f} m vs {announcement.bounding_radius_m:.4f} m "
+                "bounding radius): do the scene and this node load one set?"
             )
-        if self.current is not None and self.current.object_id == msg.object_id:
+        if self.current is not None and self.current.object_id == announcement.object_id:
             return  # announced again (a late-joining subscriber, a reload): nothing changes
         self.current = scene_object
-        self.get_logger().info(f"current object: {msg.object_id} ({msg.name})")
+        self.get_logger().info(f"current object: {announcement.object_id} ({announcement.name})")
         self.on_new_object(scene_object)
 
 
