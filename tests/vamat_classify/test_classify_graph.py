@@ -54,9 +54,11 @@ def test_samples_become_votes_and_a_decision(start_node, ros_client, vision_chec
     samples = ros_client.node.create_publisher(Sample, "/cell/samples/vision", QOS)
     episodes = ros_client.node.create_publisher(EpisodeEvent, "/cell/episode", QOS)
     def connected() -> bool:
+        # Votes go to the fusion node as well as to this client: both must be in the graph.
         return (samples.get_subscription_count() >= 1 and episodes.get_subscription_count() >= 1
                 and ros_client.node.count_publishers("/fusion/decision") >= 1
-                and ros_client.node.count_publishers("/classify/vision/votes") >= 1)
+                and ros_client.node.count_publishers("/classify/vision/votes") >= 1
+                and ros_client.node.count_subscribers("/classify/vision/votes") >= 2)
 
     ros_client.wait_for(connected, 60.0, f"classify nodes\n{classifier.log()}\n{fusion.log()}")
     time.sleep(2.0)  # let the reverse (vote, decision) subscriptions match too: slower on a loaded machine
