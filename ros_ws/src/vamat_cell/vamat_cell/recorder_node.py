@@ -179,6 +179,11 @@ def main(args: list[str] | None = None) -> int:
         return EXIT_BAG_EXISTS
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # A signal that shuts the context down while the executor builds its wait set surfaces
+        # as an rcl error instead of ExternalShutdownException; after shutdown it is a stop.
+        if rclpy.ok():
+            raise
     finally:
         if node:
             node.destroy_node()
