@@ -181,6 +181,6 @@ def ros_client(ros_domain: int) -> Iterator[RosClient]:
         yield RosClient(node, executor)
     finally:
         executor.shutdown()
+        thread.join(timeout=5)  # before the context goes: a spin still under way would raise
         node.destroy_node()
         rclpy.try_shutdown(context=context)
-        thread.join(timeout=5)

@@ -49,6 +49,7 @@ RUN_TIMEOUT_S = 420.0  # one run_cell.py run on a loaded 2-core machine, start-u
 class LiveRun:
     cwd: Path
     models: Path
+    collection_bag: Path
     bag: Path
     output: str
 
@@ -75,7 +76,26 @@ def live(tmp_path_factory: pytest.TempPathFactory) -> LiveRun:
     settings = [flag for setting in model_settings(models) for flag in ("--set", setting)]
     run = run_cell(cwd, ["--config", str(cell), "--run-id", "live",
                          *episode_settings(LIVE_OBJECTS, STRATEGIES), *settings], RUN_TIMEOUT_S)
-    return LiveRun(cwd, models, cwd / "bags" / "live", run.output())
+    return LiveRun(cwd, models, cwd / "bags" / "collect", cwd / "bags" / "live", run.output())
+
+
+REQUEST_RECEIVED, RESPONSE_SENT = 1, 2  # service_msgs/msg/ServiceEventInfo
+
+
+@pytest.mark.parametrize("run", ["collect", "live"])
+def test_the_bag_holds_every_episode_from_its_first_call(live: LiveRun, run: str) -> None:
+    """The recorder records the graph's topics before the first episode starts: nothing early is lost."""
+    bag, objects = (live.collection_bag, TRAIN_OBJECTS) if run == "collect" else (live.bag, LIVE_OBJECTS)
+    strategies = ["random"] if run == "collect" else STRATEGIES
+    loads = read_bag(bag).services["scene/load_object"]
+    for event_type in (REQUEST_RECEIVED, RESPONSE_SENT):
+        calls = [event for _, event in loads if event.info.event_type == event_type]
+        assert len(calls) == len(objects) * len(strategies), (run, event_type, len(calls))
+    received = [event.request[0].object_id for _, event in loads if event.info.event_type == REQUEST_RECEIVED]
+    assert received == [object_id for object_id in objects for _ in strategies]
+    results = episode_results([bag])
+    assert len(results) == len(objects) * len(strategies)
+    assert all(result.truth is not None for result in results), [(r.episode_id, r.truth) for r in results]
 
 
 def test_a_cell_run_decides_every_object_and_its_bag_is_consistent(live: LiveRun) -> None:

@@ -151,8 +151,10 @@ def test_default_replay_holds_episodes_and_samples_but_no_ground_truth(run_bag: 
     assert sorted(topics) == ["/cell/episode", "/cell/samples/audio", "/cell/samples/touch",
                               "/cell/samples/vision"]
     episode = topics["/cell/episode"]
+    # This bag recorded the events volatile, as the cell did before it latched them: replayed latched.
     assert (episode.type_name, episode.reliable, episode.latched, episode.depth) == \
-        ("vamat_msgs/msg/EpisodeEvent", True, False, 50)
+        ("vamat_msgs/msg/EpisodeEvent", True, True, 50)
+    assert not any(topics[f"/cell/samples/{m}"].latched for m in ("vision", "touch", "audio"))
 
 
 def test_latched_topics_stay_latched(run_bag: RunBag) -> None:

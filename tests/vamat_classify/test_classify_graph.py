@@ -13,6 +13,7 @@ from vamat_classify.checkpoint import save_checkpoint
 from vamat_classify.core.dataset import object_materials, split_by_object
 from vamat_classify.core.experiment import train_classifier
 from vamat_classify.core.training import recipe
+from vamat_classify.fusion_node import EPISODE_QOS
 from vamat_msgs.msg import EpisodeEvent, MaterialDecision, MaterialVote, Sample
 from vamat_sensors import conversions
 
@@ -44,6 +45,29 @@ def test_classifier_refuses_to_start_without_a_checkpoint(start_node) -> None:
     assert "scripts/train.py" in node.log()
 
 
+def wait_for_log(node, text: str, timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    while text not in node.log():
+        assert node.alive() and time.monotonic() < deadline, f"no {text!r} in:\n{node.log()}"
+        time.sleep(0.02)
+
+
+@pytest.mark.graph
+def test_fusion_gets_events_sent_before_it_matched_and_skips_older_ones(start_node, ros_client) -> None:
+    episodes = ros_client.node.create_publisher(EpisodeEvent, "/cell/episode", EPISODE_QOS)
+    def end(episode_id: str) -> EpisodeEvent:
+        return EpisodeEvent(episode_id=episode_id, object_id="o1", strategy="random",
+                            event=EpisodeEvent.END, n_vision=1)
+
+    episodes.publish(end("ep_before"))  # history by the time the fusion node starts
+    fusion = start_node("vamat_classify", "fusion", params={"grace_s": 0.5})
+    wait_for_log(fusion, "fusing", 60.0)
+    episodes.publish(end("ep_after"))  # long before discovery matched the two: only latching delivers it
+    wait_for_log(fusion, "episode ep_after ended without votes", 60.0)
+    time.sleep(1.0)
+    assert "ep_before" not in fusion.log()
+
+
 @pytest.mark.graph
 def test_samples_become_votes_and_a_decision(start_node, ros_client, vision_checkpoint: Path) -> None:
     classifier = start_node("vamat_classify", "vision_classifier",
@@ -52,7 +76,7 @@ def test_samples_become_votes_and_a_decision(start_node, ros_client, vision_chec
     votes = ros_client.subscribe(MaterialVote, "/classify/vision/votes", QOS)
     decisions = ros_client.subscribe(MaterialDecision, "/fusion/decision", QOS)
     samples = ros_client.node.create_publisher(Sample, "/cell/samples/vision", QOS)
-    episodes = ros_client.node.create_publisher(EpisodeEvent, "/cell/episode", QOS)
+    episodes = ros_client.node.create_publisher(EpisodeEvent, "/cell/episode", EPISODE_QOS)
     def connected() -> bool:
         # Votes go to the fusion node as well as to this client: both must be in the graph.
         return (samples.get_subscription_count() >= 1 and episodes.get_subscription_count() >= 1

@@ -21,6 +21,6 @@ orchestrator:
     retry_delay_s: 0.05       # first pause between attempts, doubled after each (an object not yet announced)
     wait_for_decision: true   # false when collecting training data without classifiers
     decision_timeout_s: 60.0
-    recorder_node: recorder   # before the first episode, wait until this node records our topics ("": do not)
+    recorder_node: recorder   # before the first episode, wait until this node records every topic it is to record ("": do not)
     fusion_node: fusion       # ... and, with wait_for_decision, until this node hears cell/episode ("": do not)
     wait_for_subscribers_s: 10.0  # ... at most this long

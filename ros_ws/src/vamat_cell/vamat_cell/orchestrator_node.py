@@ -25,14 +25,21 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.parameter import Parameter
+from rclpy.parameter import Parameter, parameter_value_to_python
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from vamat_cell import conversions
 from vamat_cell.core.episodes import EpisodeSpec, SampleCounts, plan_episodes
+from vamat_cell.core.topic_selection import TopicFilter
 from vamat_msgs.msg import EpisodeEvent, MaterialDecision, Sample
 from vamat_msgs.srv import CaptureView, ImpactProbe, ListObjects, LoadObject, PlanSampling, TactileProbe
 
 MODALITIES = (Sample.MODALITY_VISION, Sample.MODALITY_TOUCH, Sample.MODALITY_AUDIO)
+#: Episode events are latched: a subscriber whose side of the DDS match completes after an event
+#: was sent (the fusion node under load) still gets it, where a volatile one would lose an END.
+EPISODE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class EpisodeAbortedError(RuntimeError):
@@ -78,7 +85,7 @@ class OrchestratorNode(Node):
                                   ("attention/plan", PlanSampling), ("camera/capture", CaptureView),
                                   ("tactile/probe", TactileProbe), ("impact_audio/probe", ImpactProbe)]
         }
-        self._episode_pub = self.create_publisher(EpisodeEvent, "cell/episode", 100)
+        self._episode_pub = self.create_publisher(EpisodeEvent, "cell/episode", EPISODE_QOS)
         self._sample_pubs = {m: self.create_publisher(Sample, f"cell/samples/{m}", 50) for m in MODALITIES}
         self._decisions: dict[str, MaterialDecision] = {}
         self._decision_arrived = threading.Condition()
@@ -145,24 +152,47 @@ class OrchestratorNode(Node):
         return 0
 
     def _wait_for_listeners(self) -> None:
-        """Wait (bounded) until the recorder hears every event and sample topic, and fusion the events.
+        """Wait (bounded) until the recorder records the graph's topics, and fusion hears the events.
 
         Nodes discover new topics after a while; an episode started before the recorder listens
-        would be missing from the bag, one whose events the fusion node missed is never decided.
-        Other subscribers (the classifiers) do not count.
+        would be missing from the bag (its ground truth, its service calls), one whose events the
+        fusion node missed is never decided. The recorder is awaited on our own topics and on every
+        topic with a publisher that its parameters say it records. Other subscribers (the
+        classifiers) do not count.
         """
-        wanted = []
-        if self.config.recorder_node:
-            topics = [p.topic_name for p in [self._episode_pub, *self._sample_pubs.values()]]
-            wanted += [(topic, self.config.recorder_node) for topic in topics]
-        if self.config.wait_for_decision and self.config.fusion_node:
-            wanted.append((self._episode_pub.topic_name, self.config.fusion_node))
+        recorded = self._recorder_topic_filter() if self.config.recorder_node else None
+        own_topics = [p.topic_name for p in [self._episode_pub, *self._sample_pubs.values()]]
         deadline = time.monotonic() + self.config.wait_for_subscribers_s
-        while unheard := [(topic, node) for topic, node in wanted if not self._heard_by(topic, node)]:
+        while True:
+            wanted = []
+            if recorded is not None:
+                graph_topics = [topic for topic, types in self.get_topic_names_and_types() if len(types) == 1
+                                and recorded.accepts(topic) and self.count_publishers(topic)]
+                wanted += [(topic, self.config.recorder_node) for topic in {*own_topics, *graph_topics}]
+            if self.config.wait_for_decision and self.config.fusion_node:
+                wanted.append((self._episode_pub.topic_name, self.config.fusion_node))
+            unheard = sorted((topic, node) for topic, node in wanted if not self._heard_by(topic, node))
+            if not unheard:
+                return
             if time.monotonic() > deadline:
                 self.get_logger().warning(f"not subscribed yet (topic, node): {unheard}; starting anyway")
                 return
             time.sleep(0.05)
+
+    def _recorder_topic_filter(self) -> TopicFilter:
+        """Which topics the recorder records, from its parameters (every topic when they cannot be read)."""
+        client = AsyncParameterClient(self, self.config.recorder_node)
+        timeout_s = self.config.wait_for_subscribers_s
+        try:
+            if not client.wait_for_services(timeout_sec=timeout_s):
+                raise TimeoutError("its parameter services did not appear")
+            exclude, include_hidden = (remote_parameter(client, name, timeout_s)
+                                       for name in ("exclude_topics", "include_hidden"))
+        except TimeoutError as error:
+            self.get_logger().warning(f"cannot read the parameters of '{self.config.recorder_node}' "
+                                      f"({error}); waiting for it to record every topic")
+            return TopicFilter()
+        return TopicFilter(tuple(exclude or ()), bool(include_hidden))
 
     def _heard_by(self, topic: str, node_name: str) -> bool:
         return any(info.node_name == node_name for info in self.get_subscriptions_info_by_topic(topic))
@@ -342,6 +372,18 @@ class OrchestratorNode(Node):
         self._aborting.set()
         self._sensing.shutdown(wait=True, cancel_futures=True)
         super().destroy_node()
+
+
+def remote_parameter(client: AsyncParameterClient, name: str, timeout_s: float) -> Any:
+    """Return a remote node's parameter; None when it is declared without a value (or not at all).
+
+    One name per request: a parameter without a value empties the answer for every name asked.
+    """
+    future = client.get_parameters([name])
+    if not wait_for_future(future, timeout_s):
+        raise TimeoutError(f"no answer for '{name}' within {timeout_s} s")
+    values = future.result().values
+    return parameter_value_to_python(values[0]) if values else None
 
 
 def wait_for_future(future: Any, timeout_s: float) -> bool:

@@ -3,11 +3,16 @@
 It never sees ground truth: it subscribes only to the vote topics and ``cell/episode``. With a
 fusion checkpoint it fuses the backbones' embeddings with the trained MLP; without one it
 averages the modalities' probabilities (the decision's ``method`` says which).
+
+``cell/episode`` is latched, so an END sent before this node's side of the match completed
+still arrives. Events written before the node started (a respawned node gets the publisher's
+history) belong to episodes it cannot decide, and are skipped.
 """
 
 from __future__ import annotations
 
 import sys
+import time
 import traceback
 from dataclasses import dataclass
 
@@ -16,6 +21,7 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from vamat_classify import conversions
 from vamat_classify.checkpoint import CheckpointError, load_checkpoint
@@ -25,6 +31,10 @@ from vamat_classify.core.episode import EpisodeFuser
 from vamat_classify.core.fusion import fusion_from_payload
 from vamat_msgs.msg import EpisodeEvent, MaterialDecision, MaterialVote
 from vamat_sensors.core.scene_object import MATERIALS
+
+#: What ``cell/episode`` is requested with: the orchestrator and the bag player offer it latched.
+EPISODE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 @dataclass(frozen=True)
@@ -46,6 +56,7 @@ class FusionNodeConfig:
 class FusionNode(Node):
     def __init__(self) -> None:
         super().__init__("fusion")
+        self.started_ns = time.time_ns()  # DDS source timestamps are system time
         params = {
             "fusion_checkpoint": ("", "fusion checkpoint of scripts/train.py --fusion; empty: average"),
             "grace_s": (20.0, "seconds to wait after an episode END for votes still on their way"),
@@ -67,7 +78,7 @@ class FusionNode(Node):
             self.create_subscription(MaterialVote, f"classify/{m}/votes", self.on_vote, QOS)
             for m in self.config.modalities]
         self.episode_subscription = self.create_subscription(
-            EpisodeEvent, "cell/episode", self.on_episode, QOS)
+            EpisodeEvent, "cell/episode", self.on_episode, EPISODE_QOS)
         self.timer = self.create_timer(0.1, self.publish_due)
         self.get_logger().info(f"fusing {list(self.config.modalities)} by "
                                f"{'feature MLP' if mlp else 'mean probability'}")
@@ -93,7 +104,10 @@ class FusionNode(Node):
             self.get_logger().warning(f"ignoring a vote of {msg.episode_id}: {error}")
         self.publish_due()
 
-    def on_episode(self, msg: EpisodeEvent) -> None:
+    def on_episode(self, msg: EpisodeEvent, info: dict) -> None:
+        if info["source_timestamp"] < self.started_ns:
+            self.get_logger().debug(f"skipping event {msg.event} of {msg.episode_id}: sent before we started")
+            return
         if msg.event == EpisodeEvent.END:
             counts = {"vision": msg.n_vision, "touch": msg.n_touch, "audio": msg.n_audio}
             self.fuser.end(msg.episode_id, {m: counts[m] for m in self.config.modalities}, self.now_s())

@@ -69,7 +69,7 @@ class PlaybackTopic:
     topic: str
     type_name: str  # e.g. vamat_msgs/msg/Sample
     reliable: bool  # every recorded publisher offered reliable
-    latched: bool  # every recorded publisher offered transient local (e.g. scene/object)
+    latched: bool  # the episode events, or every recorded publisher offered transient local
     depth: int  # the largest recorded keep-last depth, 0 when unknown
 
 
@@ -94,7 +94,9 @@ def topic_from_channel(channel: Channel, type_name: str) -> PlaybackTopic:
         offers = []
     offers = [offer for offer in offers or [] if isinstance(offer, dict)]
     reliable = not offers or all(offer.get("reliability") == "reliable" for offer in offers)
-    latched = bool(offers) and all(offer.get("durability") == "transient_local" for offer in offers)
+    # Episode events are latched by the cell's contract, also in bags recorded before it said so.
+    latched = is_episode_topic(channel.topic) or (
+        bool(offers) and all(offer.get("durability") == "transient_local" for offer in offers))
     depth = max((int(offer.get("depth") or 0) for offer in offers), default=0)
     return PlaybackTopic(channel.topic, type_name, reliable, latched, depth)
 
