@@ -28,6 +28,7 @@ def test_scene_lists_loads_and_publishes(start_node, ros_client, tmp_path: Path)
     loaded = ros_client.call(LoadObject, "scene/load_object", LoadObject.Request(object_id="study63_005"))
     assert loaded.success, loaded.message
     assert loaded.object.object_id == "study63_005" and loaded.object.header.frame_id == "object"
+    assert not loaded.object.mesh.vertices and loaded.object.bounding_radius_m > 0.01  # mesh: scene/object
 
     # a late subscriber still gets the current object and its label (transient local)
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,

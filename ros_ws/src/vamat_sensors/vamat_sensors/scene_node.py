@@ -109,7 +109,10 @@ class SceneNode(Node):
         self._object_pub.publish(info)
         self.get_logger().info(f"loaded {object_id} ({scene_object.name}, {scene_object.category})")
         if response is not None:
-            response.success, response.message, response.object = True, f"loaded {object_id}", info
+            # The mesh goes out once, on scene/object; in the answer (and its service event) it
+            # would cost the server and the caller 10 to 20 ms of (de)serializing per load.
+            response.success, response.message = True, f"loaded {object_id}"
+            response.object = scene_conversions.object_info_msg(scene_object, header, Mesh())
         return None
 
 
