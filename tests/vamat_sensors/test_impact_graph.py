@@ -5,6 +5,7 @@ import time
 
 import numpy as np
 import pytest
+from scene_client import announced_mesh
 
 from vamat_msgs.msg import AudioClip
 from vamat_msgs.srv import ImpactProbe, LoadObject
@@ -43,7 +44,7 @@ def test_impact_audio_strikes_the_loaded_object_from_another_process(start_node,
 
     loaded = ros_client.call(LoadObject, "scene/load_object", LoadObject.Request(object_id=OBJECT_ID))
     assert loaded.success, scene.log()
-    mesh = conversions.msg_to_mesh(loaded.object.mesh)
+    mesh = announced_mesh(ros_client, OBJECT_ID)
     upward = np.flatnonzero(mesh.face_normals[:, 2] > 0.9)
     top = mesh.triangles_center[upward[np.argmax(mesh.triangles_center[upward, 2])]]
     response = strike_once_ready(ros_client, strike_request(top, seed=3))

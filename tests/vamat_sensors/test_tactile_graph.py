@@ -5,6 +5,7 @@ import time
 
 import numpy as np
 import pytest
+from scene_client import announced_mesh
 from sensor_msgs.msg import Image
 
 from vamat_msgs.srv import LoadObject, TactileProbe
@@ -45,7 +46,7 @@ def test_tactile_probes_the_loaded_object_from_another_process(start_node, ros_c
 
     loaded = ros_client.call(LoadObject, "scene/load_object", LoadObject.Request(object_id=OBJECT_ID))
     assert loaded.success, scene.log()
-    mesh = conversions.msg_to_mesh(loaded.object.mesh)
+    mesh = announced_mesh(ros_client, OBJECT_ID)
     upward = np.flatnonzero(mesh.face_normals[:, 2] > 0.9)
     top = mesh.triangles_center[upward[np.argmax(mesh.triangles_center[upward, 2])]]  # highest upward face
     response = probe_once_announced(ros_client, probe_request(top, DOWN, seed=3))

@@ -23,11 +23,12 @@ from typing import Any
 import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, ShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
 
 from vamat_cell import conversions
 from vamat_cell.core.episodes import EpisodeSpec, SampleCounts, plan_episodes
@@ -129,8 +130,9 @@ class OrchestratorNode(Node):
         config.validate()
         return config
 
-    def run(self) -> int:
-        """Run every episode; return the process exit code (0 unless nothing could run)."""
+    def run(self, spinning: SpinningThread) -> int:
+        """Run every episode (``spinning`` serves our callbacks); return the process exit code."""
+        self._spinning = spinning
         try:
             objects = self._call("scene/list_objects", ListObjects.Request())
         except EpisodeAbortedError as error:
@@ -186,13 +188,24 @@ class OrchestratorNode(Node):
         try:
             if not client.wait_for_services(timeout_sec=timeout_s):
                 raise TimeoutError("its parameter services did not appear")
-            exclude, include_hidden = (remote_parameter(client, name, timeout_s)
+            exclude, include_hidden = (self._remote_parameter(client, name, timeout_s)
                                        for name in ("exclude_topics", "include_hidden"))
         except TimeoutError as error:
             self.get_logger().warning(f"cannot read the parameters of '{self.config.recorder_node}' "
                                       f"({error}); waiting for it to record every topic")
             return TopicFilter()
         return TopicFilter(tuple(exclude or ()), bool(include_hidden))
+
+    def _remote_parameter(self, client: AsyncParameterClient, name: str, timeout_s: float) -> Any:
+        """Return a remote node's parameter; None when it is declared without a value (or not at all).
+
+        One name per request: a parameter without a value empties the answer for every name asked.
+        """
+        future = client.get_parameters([name])
+        if not self._spinning.wait_for(future, timeout_s):
+            raise TimeoutError(f"no answer for '{name}' within {timeout_s} s")
+        values = future.result().values
+        return parameter_value_to_python(values[0]) if values else None
 
     def _heard_by(self, topic: str, node_name: str) -> bool:
         return any(info.node_name == node_name for info in self.get_subscriptions_info_by_topic(topic))
@@ -299,7 +312,7 @@ class OrchestratorNode(Node):
             return None
         if self._aborting.is_set():
             raise EpisodeAbortedError(f"{service} not called: another modality aborted the episode")
-        if not wait_for_future(future, self.config.service_timeout_s):
+        if not self._spinning.wait_for(future, self.config.service_timeout_s):
             self._service_clients[service].remove_pending_request(future)
             reason = f"did not answer within {self.config.service_timeout_s} s"
         elif future.result() is None:
@@ -322,7 +335,7 @@ class OrchestratorNode(Node):
                 reason = f"{service} is not available"
             else:
                 future = client.call_async(request)
-                if not wait_for_future(future, self.config.service_timeout_s):
+                if not self._spinning.wait_for(future, self.config.service_timeout_s):
                     client.remove_pending_request(future)
                     reason = f"{service} did not answer within {self.config.service_timeout_s} s"
                 elif future.result() is None:
@@ -374,43 +387,61 @@ class OrchestratorNode(Node):
         super().destroy_node()
 
 
-def remote_parameter(client: AsyncParameterClient, name: str, timeout_s: float) -> Any:
-    """Return a remote node's parameter; None when it is declared without a value (or not at all).
+class SpinningThread:
+    """Spins an executor in a thread of its own; other threads wait here for its futures.
 
-    One name per request: a parameter without a value empties the answer for every name asked.
+    A waiting thread is woken after every callback the executor ran and looks at its future.
+    A done callback on the future would cost more: rclpy runs each as one more task, one more
+    executor wake (about 1 ms of CPU), for every service answer.
     """
-    future = client.get_parameters([name])
-    if not wait_for_future(future, timeout_s):
-        raise TimeoutError(f"no answer for '{name}' within {timeout_s} s")
-    values = future.result().values
-    return parameter_value_to_python(values[0]) if values else None
 
+    def __init__(self, executor: Executor) -> None:
+        self._executor = executor
+        self._progress = threading.Condition()
+        self._thread = threading.Thread(target=self._spin, name="executor", daemon=True)
 
-def wait_for_future(future: Any, timeout_s: float) -> bool:
-    """Block this (non-executor) thread until the future is done; False on time-out."""
-    done = threading.Event()
-    future.add_done_callback(lambda _: done.set())
-    return done.wait(timeout_s)
+    def start(self, node: Node) -> None:
+        self._executor.add_node(node)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        try:
+            while self._executor.context.ok():
+                self._executor.spin_once(timeout_sec=0.1)
+                with self._progress:
+                    self._progress.notify_all()
+        except (ShutdownException, ExternalShutdownException):
+            pass
+        except Exception:
+            # A context shut down while the executor built its wait set raises an rcl error.
+            if self._executor.context.ok():
+                raise
+
+    def wait_for(self, future: Future, timeout_s: float) -> bool:
+        """Block this (non-executor) thread until ``future`` is done; False on time-out."""
+        with self._progress:
+            return self._progress.wait_for(future.done, timeout_s)
+
+    def stop(self) -> None:
+        self._executor.shutdown()
+        if self._thread.is_alive():
+            self._thread.join(timeout=5)
 
 
 def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
     node = None
-    executor = SingleThreadedExecutor()  # its callbacks are short: responses and decisions
-    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinning = SpinningThread(SingleThreadedExecutor())  # its callbacks are short: answers, decisions
     exit_code = 0
     try:
         node = OrchestratorNode()
-        executor.add_node(node)
-        spinner.start()
-        exit_code = node.run()
+        spinning.start(node)
+        exit_code = node.run(spinning)
         node.flush()
     except (KeyboardInterrupt, ExternalShutdownException):
         exit_code = 130
     finally:
-        executor.shutdown()
-        if spinner.is_alive():
-            spinner.join(timeout=5)
+        spinning.stop()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
