@@ -398,6 +398,7 @@ class SpinningThread:
     def __init__(self, executor: Executor) -> None:
         self._executor = executor
         self._progress = threading.Condition()
+        self._stopping = threading.Event()  # spin_once returns at once after executor.shutdown()
         self._thread = threading.Thread(target=self._spin, name="executor", daemon=True)
 
     def start(self, node: Node) -> None:
@@ -406,7 +407,7 @@ class SpinningThread:
 
     def _spin(self) -> None:
         try:
-            while self._executor.context.ok():
+            while self._executor.context.ok() and not self._stopping.is_set():
                 self._executor.spin_once(timeout_sec=0.1)
                 with self._progress:
                     self._progress.notify_all()
@@ -423,6 +424,7 @@ class SpinningThread:
             return self._progress.wait_for(future.done, timeout_s)
 
     def stop(self) -> None:
+        self._stopping.set()
         self._executor.shutdown()
         if self._thread.is_alive():
             self._thread.join(timeout=5)
