@@ -48,8 +48,9 @@ cell:
       package: vamat_cell
       executable: bag_player
       parameters: [vamat_cell/bag_player.yaml]
-      # The replayed events and samples are latched: a classifier or the recorder that matches
-      # late still gets them (min_subscribers applies to volatile topics only).
+      # Every replayed sample topic waits for two subscribers: its classifier and the recorder (the
+      # classifiers may take a while to load their models); cell/episode is latched, late
+      # subscribers get its events anyway.
       overrides: {rate: 0.0, wait_for_decision: true, min_subscribers: 2, subscriber_timeout_s: 120.0,
                   start_delay_s: 2.0}
       exit_stops_cell: true
