@@ -37,10 +37,9 @@ from vamat_msgs.msg import EpisodeEvent, MaterialDecision, Sample
 from vamat_msgs.srv import CaptureView, ImpactProbe, ListObjects, LoadObject, PlanSampling, TactileProbe
 
 MODALITIES = (Sample.MODALITY_VISION, Sample.MODALITY_TOUCH, Sample.MODALITY_AUDIO)
-#: Episode events and samples are latched: a subscriber whose side of the DDS match completes
-#: after a message was sent (a classifier or the fusion node under load) still gets it, where a
-#: volatile one would lose it (vamat_classify.latched_inputs).
-LATCHED_QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE,
+#: Episode events are latched: a subscriber whose side of the DDS match completes after an event
+#: was sent (the fusion node under load) still gets it, where a volatile one would lose an END.
+EPISODE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
@@ -87,9 +86,8 @@ class OrchestratorNode(Node):
                                   ("attention/plan", PlanSampling), ("camera/capture", CaptureView),
                                   ("tactile/probe", TactileProbe), ("impact_audio/probe", ImpactProbe)]
         }
-        self._episode_pub = self.create_publisher(EpisodeEvent, "cell/episode", LATCHED_QOS)
-        self._sample_pubs = {m: self.create_publisher(Sample, f"cell/samples/{m}", LATCHED_QOS)
-                             for m in MODALITIES}
+        self._episode_pub = self.create_publisher(EpisodeEvent, "cell/episode", EPISODE_QOS)
+        self._sample_pubs = {m: self.create_publisher(Sample, f"cell/samples/{m}", 50) for m in MODALITIES}
         self._decisions: dict[str, MaterialDecision] = {}
         self._decision_arrived = threading.Condition()
         self.create_subscription(MaterialDecision, "fusion/decision", self._on_decision, 50,
