@@ -50,6 +50,13 @@ class NodeProcess:
     def alive(self) -> bool:
         return self.process.poll() is None
 
+    def wait_for_log(self, text: str, timeout_s: float) -> None:
+        """Wait until ``text`` is in the node's output; fail when the node exits or time runs out."""
+        deadline = time.monotonic() + timeout_s
+        while text not in self.log():
+            assert self.alive() and time.monotonic() < deadline, f"no {text!r} in:\n{self.log()}"
+            time.sleep(0.02)
+
     def stop(self, timeout_s: float = 10.0) -> int:
         """Stop like Ctrl-C does, escalating to SIGKILL; return the exit code."""
         if self.alive():

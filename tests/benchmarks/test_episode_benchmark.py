@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from service_msgs.msg import ServiceEventInfo
 
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "tests" / "vamat_cell"))
@@ -50,7 +51,6 @@ PHASE_OF_SERVICE = {"scene/load_object": "load", "attention/plan": "plan", "came
 PHASES = ("load", "plan", "captures", "touch", "strikes")
 SENSING = ("captures", "touch", "strikes")
 COLUMNS = (*PHASES, "sensing", "other", "total")
-REQUEST_RECEIVED, RESPONSE_SENT = 1, 2  # service_msgs/msg/ServiceEventInfo
 
 
 def stamp_s(stamp: object) -> float:
@@ -131,9 +131,9 @@ def graph_breakdown(bag: Path) -> dict[str, dict[str, float]]:
         received: dict[tuple, float] = {}
         for _, event in messages:
             key = (bytes(event.info.client_gid), event.info.sequence_number)
-            if event.info.event_type == REQUEST_RECEIVED:
+            if event.info.event_type == ServiceEventInfo.REQUEST_RECEIVED:
                 received[key] = stamp_s(event.info.stamp)
-            elif event.info.event_type == RESPONSE_SENT and key in received:
+            elif event.info.event_type == ServiceEventInfo.RESPONSE_SENT and key in received:
                 calls[service].append((received.pop(key), stamp_s(event.info.stamp)))
     result = {}
     for episode_id, (begin, end) in windows.items():

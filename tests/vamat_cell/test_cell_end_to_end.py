@@ -31,6 +31,7 @@ from cell_runs import (
     run_cell,
     write_cell_config,
 )
+from service_msgs.msg import ServiceEventInfo
 
 from vamat_cell.core.bag_reader import BagReader
 from vamat_cell.core.run_report import episode_results
@@ -79,19 +80,17 @@ def live(tmp_path_factory: pytest.TempPathFactory) -> LiveRun:
     return LiveRun(cwd, models, cwd / "bags" / "collect", cwd / "bags" / "live", run.output())
 
 
-REQUEST_RECEIVED, RESPONSE_SENT = 1, 2  # service_msgs/msg/ServiceEventInfo
-
-
 @pytest.mark.parametrize("run", ["collect", "live"])
 def test_the_bag_holds_every_episode_from_its_first_call(live: LiveRun, run: str) -> None:
     """The recorder records the graph's topics before the first episode starts: nothing early is lost."""
     bag, objects = (live.collection_bag, TRAIN_OBJECTS) if run == "collect" else (live.bag, LIVE_OBJECTS)
     strategies = ["random"] if run == "collect" else STRATEGIES
     loads = read_bag(bag).services["scene/load_object"]
-    for event_type in (REQUEST_RECEIVED, RESPONSE_SENT):
+    for event_type in (ServiceEventInfo.REQUEST_RECEIVED, ServiceEventInfo.RESPONSE_SENT):
         calls = [event for _, event in loads if event.info.event_type == event_type]
         assert len(calls) == len(objects) * len(strategies), (run, event_type, len(calls))
-    received = [event.request[0].object_id for _, event in loads if event.info.event_type == REQUEST_RECEIVED]
+    received = [event.request[0].object_id for _, event in loads
+                if event.info.event_type == ServiceEventInfo.REQUEST_RECEIVED]
     assert received == [object_id for object_id in objects for _ in strategies]
     results = episode_results([bag])
     assert len(results) == len(objects) * len(strategies)

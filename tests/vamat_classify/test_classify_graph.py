@@ -45,13 +45,6 @@ def test_classifier_refuses_to_start_without_a_checkpoint(start_node) -> None:
     assert "scripts/train.py" in node.log()
 
 
-def wait_for_log(node, text: str, timeout_s: float) -> None:
-    deadline = time.monotonic() + timeout_s
-    while text not in node.log():
-        assert node.alive() and time.monotonic() < deadline, f"no {text!r} in:\n{node.log()}"
-        time.sleep(0.02)
-
-
 @pytest.mark.graph
 def test_fusion_gets_events_sent_before_it_matched_and_skips_older_ones(start_node, ros_client) -> None:
     episodes = ros_client.node.create_publisher(EpisodeEvent, "/cell/episode", EPISODE_QOS)
@@ -61,9 +54,9 @@ def test_fusion_gets_events_sent_before_it_matched_and_skips_older_ones(start_no
 
     episodes.publish(end("ep_before"))  # history by the time the fusion node starts
     fusion = start_node("vamat_classify", "fusion", params={"grace_s": 0.5})
-    wait_for_log(fusion, "fusing", 60.0)
+    fusion.wait_for_log("fusing", 60.0)
     episodes.publish(end("ep_after"))  # long before discovery matched the two: only latching delivers it
-    wait_for_log(fusion, "episode ep_after ended without votes", 60.0)
+    fusion.wait_for_log("episode ep_after ended without votes", 60.0)
     time.sleep(1.0)
     assert "ep_before" not in fusion.log()
 
