@@ -16,7 +16,7 @@ from rclpy.serialization import serialize_message
 
 from vamat_cell.core.bag_metadata import QosProfile
 from vamat_cell.core.bag_writer import BagWriter
-from vamat_cell.core.playback import Pacer, PlaybackError, PlaybackReader, TopicSelection
+from vamat_cell.core.playback import CELL_LATCHED, Pacer, PlaybackError, PlaybackReader, TopicSelection
 from vamat_msgs.msg import AudioClip, EpisodeEvent, MaterialDecision, MaterialLabel, Sample
 
 RELIABLE = QosProfile(history="keep_last", depth=50, reliability="reliable", durability="volatile")
@@ -151,10 +151,17 @@ def test_default_replay_holds_episodes_and_samples_but_no_ground_truth(run_bag: 
     assert sorted(topics) == ["/cell/episode", "/cell/samples/audio", "/cell/samples/touch",
                               "/cell/samples/vision"]
     episode = topics["/cell/episode"]
-    # This bag recorded the events volatile, as the cell did before it latched them: replayed latched.
+    # This bag recorded events and samples volatile, as the cell did before it latched them.
     assert (episode.type_name, episode.reliable, episode.latched, episode.depth) == \
         ("vamat_msgs/msg/EpisodeEvent", True, True, 50)
-    assert not any(topics[f"/cell/samples/{m}"].latched for m in ("vision", "touch", "audio"))
+    assert all(topics[f"/cell/samples/{m}"].latched for m in ("vision", "touch", "audio"))
+
+
+@pytest.mark.parametrize(("topic", "latched"), [
+    ("/cell/episode", True), ("/cell7/cell/episode", True), ("/cell/samples/audio", True),
+    ("/cell/samples/audio/extra", False), ("/fusion/decision", False), ("/mycell/episode", False)])
+def test_the_cells_latched_topics_in_any_namespace(topic: str, latched: bool) -> None:
+    assert CELL_LATCHED.accepts(topic) == latched
 
 
 def test_latched_topics_stay_latched(run_bag: RunBag) -> None:

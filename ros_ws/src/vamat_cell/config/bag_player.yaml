@@ -6,8 +6,8 @@ bag_player:
     # Regular expressions of the recorded topics to replay (whole name, leading '/' optional).
     # Never ground truth; add "scene/object" to replay the explored objects' meshes too.
     topics: ["cell/episode", "cell/samples/.*"]
-    subscriber_timeout_s: 30.0  # longest wait for every volatile replayed topic to have min_subscribers, s
-    min_subscribers: 1        # matched subscribers per topic before the first message (latched topics: none)
+    subscriber_timeout_s: 30.0  # longest wait for the replayed topics to have min_subscribers, s
+    min_subscribers: 1        # matched subscribers per cell or volatile topic before the first message
     start_delay_s: 1.0        # pause after that, s: the rest of the graph (votes -> fusion) matches meanwhile
     wait_for_decision: true   # after an episode's END, wait for its fusion/decision (deterministic replay)
     decision_timeout_s: 60.0  # longest wait for one decision, s; then the replay goes on with a warning

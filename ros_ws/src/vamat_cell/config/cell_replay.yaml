@@ -48,9 +48,9 @@ cell:
       package: vamat_cell
       executable: bag_player
       parameters: [vamat_cell/bag_player.yaml]
-      # Every replayed sample topic waits for two subscribers: its classifier and the recorder (the
-      # classifiers may take a while to load their models); cell/episode is latched, late
-      # subscribers get its events anyway.
+      # The replayed events and samples wait for two matched subscribers each: the recorder and
+      # the fusion node or the sample's classifier (the classifiers may take a while to load
+      # their models). Both are latched too, so a subscriber whose side matches late still gets them.
       overrides: {rate: 0.0, wait_for_decision: true, min_subscribers: 2, subscriber_timeout_s: 120.0,
                   start_delay_s: 2.0}
       exit_stops_cell: true

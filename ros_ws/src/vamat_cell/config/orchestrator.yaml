@@ -22,5 +22,6 @@ orchestrator:
     wait_for_decision: true   # false when collecting training data without classifiers
     decision_timeout_s: 60.0
     recorder_node: recorder   # before the first episode, wait until this node records every topic it is to record ("": do not)
-    fusion_node: fusion       # ... and, with wait_for_decision, until this node hears cell/episode ("": do not)
+    fusion_node: fusion       # ... and, with wait_for_decision, until this node hears cell/episode and a classifier
+                              # the samples of each modality it fuses (its parameter 'modalities') ("": do not)
     wait_for_subscribers_s: 10.0  # ... at most this long

@@ -2,9 +2,9 @@
 
 The recorded CDR bytes are published unchanged, with each topic's recorded type and QoS (reliable
 and deep enough that nothing is dropped; transient local where the recording was latched).
-Before the first message the player waits until every replayed topic has its subscribers;
-after an episode's END it can wait for that episode's ``fusion/decision`` before going on, so
-that a replay as fast as possible decides exactly what the live run decided.
+Before the first message the player waits until every replayed topic of the cell has its
+subscribers; after an episode's END it can wait for that episode's ``fusion/decision`` before
+going on, so that a replay as fast as possible decides exactly what the live run decided.
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from vamat_cell.core.bag_reader import BagReadError
 from vamat_cell.core.playback import (
+    CELL_LATCHED,
     DEFAULT_TOPICS,
     Pacer,
     PlaybackError,
@@ -89,7 +90,7 @@ class BagPlayerNode(Node):
             "topics": (list(DEFAULT_TOPICS), "regular expressions of the recorded topics to replay "
                                              "(whole name, leading '/' optional); never ground truth"),
             "subscriber_timeout_s": (30.0, "longest wait for the replayed topics' subscribers, s"),
-            "min_subscribers": (1, "matched subscribers each replayed volatile topic needs to start"),
+            "min_subscribers": (1, "matched subscribers each replayed cell or volatile topic needs to start"),
             "start_delay_s": (1.0, "pause once they are there, s: the rest of the graph (votes to "
                                    "fusion) matches meanwhile"),
             "wait_for_decision": (True, "after an episode's END wait for its fusion/decision"),
@@ -144,11 +145,18 @@ class BagPlayerNode(Node):
                     f"{topic}: not every message was acknowledged within {ACK_TIMEOUT_S} s")
 
     def _wait_for_subscribers(self) -> None:
-        """Wait, bounded, for the subscribers of every volatile topic (late ones get latched data anyway)."""
-        latched = {topic.topic for topic in self.reader.playback_topics if topic.latched}
+        """Wait, bounded, until every replayed topic of the cell's and every volatile one has its subscribers.
+
+        The cell's topics (events, samples) are latched, but a message written before its writer
+        matched a reader reaches that reader only through DDS's late-joiner path, which Fast DDS
+        does not always take (eProsima/Fast-DDS#3822): a replay's first episode then stays
+        undecided. Other latched topics (ground truth, the object) go to whoever comes.
+        """
+        optional = {topic.topic for topic in self.reader.playback_topics
+                    if topic.latched and not CELL_LATCHED.accepts(topic.topic)}
         deadline = time.monotonic() + self.config.subscriber_timeout_s
         while True:
-            short = [topic for topic, publisher in self._outputs.items() if topic not in latched
+            short = [topic for topic, publisher in self._outputs.items() if topic not in optional
                      and publisher.get_subscription_count() < self.config.min_subscribers]
             if not short:
                 return

@@ -27,6 +27,7 @@ from rclpy.executors import Executor, ExternalShutdownException, ShutdownExcepti
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
+from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 
@@ -37,9 +38,10 @@ from vamat_msgs.msg import EpisodeEvent, MaterialDecision, Sample
 from vamat_msgs.srv import CaptureView, ImpactProbe, ListObjects, LoadObject, PlanSampling, TactileProbe
 
 MODALITIES = (Sample.MODALITY_VISION, Sample.MODALITY_TOUCH, Sample.MODALITY_AUDIO)
-#: Episode events are latched: a subscriber whose side of the DDS match completes after an event
-#: was sent (the fusion node under load) still gets it, where a volatile one would lose an END.
-EPISODE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+#: Episode events and samples are latched: a subscriber whose side of the DDS match completes
+#: after a message was sent (a classifier or the fusion node under load) still gets it, where a
+#: volatile one would lose it (vamat_classify.latched_inputs).
+LATCHED_QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
@@ -86,8 +88,9 @@ class OrchestratorNode(Node):
                                   ("attention/plan", PlanSampling), ("camera/capture", CaptureView),
                                   ("tactile/probe", TactileProbe), ("impact_audio/probe", ImpactProbe)]
         }
-        self._episode_pub = self.create_publisher(EpisodeEvent, "cell/episode", EPISODE_QOS)
-        self._sample_pubs = {m: self.create_publisher(Sample, f"cell/samples/{m}", 50) for m in MODALITIES}
+        self._episode_pub = self.create_publisher(EpisodeEvent, "cell/episode", LATCHED_QOS)
+        self._sample_pubs = {m: self.create_publisher(Sample, f"cell/samples/{m}", LATCHED_QOS)
+                             for m in MODALITIES}
         self._decisions: dict[str, MaterialDecision] = {}
         self._decision_arrived = threading.Condition()
         self.create_subscription(MaterialDecision, "fusion/decision", self._on_decision, 50,
@@ -154,47 +157,71 @@ class OrchestratorNode(Node):
         return 0
 
     def _wait_for_listeners(self) -> None:
-        """Wait (bounded) until the recorder records the graph's topics, and fusion hears the events.
+        """Wait (bounded) until the recorder, the fusion node and the classifiers listen, matched.
 
         Nodes discover new topics after a while; an episode started before the recorder listens
         would be missing from the bag (its ground truth, its service calls), one whose events the
-        fusion node missed is never decided. The recorder is awaited on our own topics and on every
-        topic with a publisher that its parameters say it records. Other subscribers (the
-        classifiers) do not count.
+        fusion node or whose samples a classifier missed is decided without them. The recorder is
+        awaited on our own topics and on every topic with a publisher that its parameters say it
+        records; with ``wait_for_decision`` the fusion node on ``cell/episode`` and, for each
+        modality it fuses, a classifier (a subscriber other than the recorder) on its samples.
+        Our own writers must also have matched every subscriber we see: a message written before
+        its writer matched a reader reaches that reader only through DDS's late-joiner path, which
+        Fast DDS does not always take (eProsima/Fast-DDS#3822); once matched, our latched topics
+        reach a reader whose side of the match lags through the reliable protocol.
         """
         recorded = self._recorder_topic_filter() if self.config.recorder_node else None
-        own_topics = [p.topic_name for p in [self._episode_pub, *self._sample_pubs.values()]]
+        deciding = self.config.wait_for_decision and bool(self.config.fusion_node)
+        fused = self._fused_modalities() if deciding else ()
+        own = {p.topic_name: p for p in [self._episode_pub, *self._sample_pubs.values()]}
         deadline = time.monotonic() + self.config.wait_for_subscribers_s
         while True:
             wanted = []
             if recorded is not None:
                 graph_topics = [topic for topic, types in self.get_topic_names_and_types() if len(types) == 1
                                 and recorded.accepts(topic) and self.count_publishers(topic)]
-                wanted += [(topic, self.config.recorder_node) for topic in {*own_topics, *graph_topics}]
-            if self.config.wait_for_decision and self.config.fusion_node:
+                wanted += [(topic, self.config.recorder_node) for topic in {*own, *graph_topics}]
+            if deciding:
                 wanted.append((self._episode_pub.topic_name, self.config.fusion_node))
-            unheard = sorted((topic, node) for topic, node in wanted if not self._heard_by(topic, node))
-            if not unheard:
+            unheard = [(topic, node) for topic, node in wanted if not self._heard_by(topic, node)]
+            unheard += [(self._sample_pubs[m].topic_name, "a classifier") for m in fused
+                        if not self._heard_by_other_than(self._sample_pubs[m].topic_name,
+                                                         self.config.recorder_node)]
+            unmatched = [topic for topic, publisher in own.items() if not self._matched_all(publisher)]
+            if not unheard and not unmatched:
                 return
             if time.monotonic() > deadline:
-                self.get_logger().warning(f"not subscribed yet (topic, node): {unheard}; starting anyway")
+                self.get_logger().warning(f"not subscribed yet (topic, node): {sorted(unheard)}; not matched "
+                                          f"yet: {sorted(unmatched)}; starting anyway")
                 return
             time.sleep(0.05)
 
     def _recorder_topic_filter(self) -> TopicFilter:
         """Which topics the recorder records, from its parameters (every topic when they cannot be read)."""
-        client = AsyncParameterClient(self, self.config.recorder_node)
+        values = self._remote_parameters(self.config.recorder_node, ("exclude_topics", "include_hidden"))
+        if values is None:
+            return TopicFilter()
+        exclude, include_hidden = values
+        return TopicFilter(tuple(exclude or ()), bool(include_hidden))
+
+    def _fused_modalities(self) -> tuple[str, ...]:
+        """The modalities the fusion node fuses, from its parameters (every one when they cannot be read)."""
+        values = self._remote_parameters(self.config.fusion_node, ("modalities",))
+        fused = tuple(values[0] or ()) if values is not None else MODALITIES
+        return tuple(m for m in fused if m in self._sample_pubs)
+
+    def _remote_parameters(self, node_name: str, names: tuple[str, ...]) -> list[Any] | None:
+        """Return a remote node's parameters, or None (with a warning) when they cannot be read."""
+        client = AsyncParameterClient(self, node_name)
         timeout_s = self.config.wait_for_subscribers_s
         try:
             if not client.wait_for_services(timeout_sec=timeout_s):
                 raise TimeoutError("its parameter services did not appear")
-            exclude, include_hidden = (self._remote_parameter(client, name, timeout_s)
-                                       for name in ("exclude_topics", "include_hidden"))
+            return [self._remote_parameter(client, name, timeout_s) for name in names]
         except TimeoutError as error:
-            self.get_logger().warning(f"cannot read the parameters of '{self.config.recorder_node}' "
-                                      f"({error}); waiting for it to record every topic")
-            return TopicFilter()
-        return TopicFilter(tuple(exclude or ()), bool(include_hidden))
+            self.get_logger().warning(f"cannot read the parameters of '{node_name}' ({error}); "
+                                      "waiting as if they were the defaults")
+            return None
 
     def _remote_parameter(self, client: AsyncParameterClient, name: str, timeout_s: float) -> Any:
         """Return a remote node's parameter; None when it is declared without a value (or not at all).
@@ -209,6 +236,14 @@ class OrchestratorNode(Node):
 
     def _heard_by(self, topic: str, node_name: str) -> bool:
         return any(info.node_name == node_name for info in self.get_subscriptions_info_by_topic(topic))
+
+    def _heard_by_other_than(self, topic: str, node_name: str) -> bool:
+        return any(info.node_name != node_name for info in self.get_subscriptions_info_by_topic(topic))
+
+    def _matched_all(self, publisher: Publisher) -> bool:
+        """Whether our writer has matched every subscriber of its topic that the graph shows us."""
+        seen = self.get_subscriptions_info_by_topic(publisher.topic_name)
+        return publisher.get_subscription_count() >= len(seen)
 
     def _run_episode(self, spec: EpisodeSpec) -> str:
         counts = dict.fromkeys(MODALITIES, 0)

@@ -21,10 +21,11 @@ from vamat_classify import conversions
 from vamat_classify.checkpoint import HOW_TO_TRAIN, CheckpointError, load_checkpoint
 from vamat_classify.core.classifier import MaterialClassifier
 from vamat_classify.core.dataset import MODALITIES
+from vamat_classify.latched_inputs import LATCHED_INPUT_QOS, StartTime
 from vamat_msgs.msg import MaterialVote, Sample
 
-#: Samples and votes are few and must not be lost: reliable, with room for a whole episode.
-QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+#: Votes and decisions are few and must not be lost: reliable, with room for a whole episode.
+VOTE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class ClassifierStartError(RuntimeError):
@@ -49,6 +50,7 @@ class ClassifierConfig:
 class ClassifierNode(Node):
     def __init__(self, modality: str) -> None:
         super().__init__(f"{modality}_classifier")
+        self.started = StartTime()
         params = {
             "checkpoint": ("", "path of a vamat classifier checkpoint.pt written by scripts/train.py"),
             "device": ("cpu", "torch device to classify on, e.g. cpu or cuda"),
@@ -66,13 +68,17 @@ class ClassifierNode(Node):
             raise ClassifierStartError(f"{self.config.checkpoint} classifies {payload['modality']}, "
                                        f"not {modality}; {HOW_TO_TRAIN}")
         self.classifier = MaterialClassifier.from_checkpoint(payload, self.config.device)
-        self.publisher = self.create_publisher(MaterialVote, f"classify/{modality}/votes", QOS)
-        self.subscription = self.create_subscription(Sample, f"cell/samples/{modality}", self.on_sample, QOS)
+        self.publisher = self.create_publisher(MaterialVote, f"classify/{modality}/votes", VOTE_QOS)
+        self.subscription = self.create_subscription(Sample, f"cell/samples/{modality}", self.on_sample,
+                                                     LATCHED_INPUT_QOS)
         self.get_logger().info(f"classifying {modality} samples with {self.classifier.model_id} "
                                f"({self.config.checkpoint})")
 
-    def on_sample(self, sample: Sample) -> None:
+    def on_sample(self, sample: Sample, info: dict) -> None:
         """Classify one sample and publish its vote; a bad sample is logged, never fatal."""
+        if self.started.predates(info):
+            self.get_logger().debug(f"skipping {sample.episode_id}/{sample.index}: sent before we started")
+            return
         if sample.modality != self.config.modality:
             self.get_logger().warning(
                 f"ignoring a {sample.modality} sample on the {self.config.modality} topic")

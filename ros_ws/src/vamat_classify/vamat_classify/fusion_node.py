@@ -4,15 +4,13 @@ It never sees ground truth: it subscribes only to the vote topics and ``cell/epi
 fusion checkpoint it fuses the backbones' embeddings with the trained MLP; without one it
 averages the modalities' probabilities (the decision's ``method`` says which).
 
-``cell/episode`` is latched, so an END sent before this node's side of the match completed
-still arrives. Events written before the node started (a respawned node gets the publisher's
-history) belong to episodes it cannot decide, and are skipped.
+``cell/episode`` is latched (see ``latched_inputs``): an END sent before this node's side of the
+match completed still arrives, and events sent before the node started are skipped.
 """
 
 from __future__ import annotations
 
 import sys
-import time
 import traceback
 from dataclasses import dataclass
 
@@ -21,20 +19,16 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from vamat_classify import conversions
 from vamat_classify.checkpoint import CheckpointError, load_checkpoint
-from vamat_classify.classifier_node import QOS
+from vamat_classify.classifier_node import VOTE_QOS
 from vamat_classify.core.dataset import MODALITIES
 from vamat_classify.core.episode import EpisodeFuser
 from vamat_classify.core.fusion import fusion_from_payload
+from vamat_classify.latched_inputs import LATCHED_INPUT_QOS, StartTime
 from vamat_msgs.msg import EpisodeEvent, MaterialDecision, MaterialVote
 from vamat_sensors.core.scene_object import MATERIALS
-
-#: What ``cell/episode`` is requested with: the orchestrator and the bag player offer it latched.
-EPISODE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 @dataclass(frozen=True)
@@ -56,7 +50,7 @@ class FusionNodeConfig:
 class FusionNode(Node):
     def __init__(self) -> None:
         super().__init__("fusion")
-        self.started_ns = time.time_ns()  # DDS source timestamps are system time
+        self.started = StartTime()
         params = {
             "fusion_checkpoint": ("", "fusion checkpoint of scripts/train.py --fusion; empty: average"),
             "grace_s": (20.0, "seconds to wait after an episode END for votes still on their way"),
@@ -73,12 +67,12 @@ class FusionNode(Node):
             labels = payload["labels"]
         self.fuser = EpisodeFuser(labels, grace_s=self.config.grace_s, mlp=mlp, mlp_modalities=mlp_modalities)
         self.add_on_set_parameters_callback(self.on_set_parameters)
-        self.publisher = self.create_publisher(MaterialDecision, "fusion/decision", QOS)
+        self.publisher = self.create_publisher(MaterialDecision, "fusion/decision", VOTE_QOS)
         self.vote_subscriptions = [
-            self.create_subscription(MaterialVote, f"classify/{m}/votes", self.on_vote, QOS)
+            self.create_subscription(MaterialVote, f"classify/{m}/votes", self.on_vote, VOTE_QOS)
             for m in self.config.modalities]
         self.episode_subscription = self.create_subscription(
-            EpisodeEvent, "cell/episode", self.on_episode, EPISODE_QOS)
+            EpisodeEvent, "cell/episode", self.on_episode, LATCHED_INPUT_QOS)
         self.timer = self.create_timer(0.1, self.publish_due)
         self.get_logger().info(f"fusing {list(self.config.modalities)} by "
                                f"{'feature MLP' if mlp else 'mean probability'}")
@@ -105,7 +99,7 @@ class FusionNode(Node):
         self.publish_due()
 
     def on_episode(self, msg: EpisodeEvent, info: dict) -> None:
-        if info["source_timestamp"] < self.started_ns:
+        if self.started.predates(info):
             self.get_logger().debug(f"skipping event {msg.event} of {msg.episode_id}: sent before we started")
             return
         if msg.event == EpisodeEvent.END:

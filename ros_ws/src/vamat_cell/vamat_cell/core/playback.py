@@ -62,6 +62,10 @@ class TopicSelection:
         return any(re.fullmatch(pattern, name) for pattern in self.patterns for name in names)
 
 
+#: The topics the cell latches (orchestrator.LATCHED_QOS), in any namespace: they replay latched.
+CELL_LATCHED = TopicSelection((r"(.*/)?cell/episode", r"(.*/)?cell/samples/[^/]+"))
+
+
 @dataclass(frozen=True)
 class PlaybackTopic:
     """A replayed topic with the QoS its recorded publishers offered."""
@@ -69,7 +73,7 @@ class PlaybackTopic:
     topic: str
     type_name: str  # e.g. vamat_msgs/msg/Sample
     reliable: bool  # every recorded publisher offered reliable
-    latched: bool  # the episode events, or every recorded publisher offered transient local
+    latched: bool  # events and samples, or every recorded publisher offered transient local
     depth: int  # the largest recorded keep-last depth, 0 when unknown
 
 
@@ -94,8 +98,8 @@ def topic_from_channel(channel: Channel, type_name: str) -> PlaybackTopic:
         offers = []
     offers = [offer for offer in offers or [] if isinstance(offer, dict)]
     reliable = not offers or all(offer.get("reliability") == "reliable" for offer in offers)
-    # Episode events are latched by the cell's contract, also in bags recorded before it said so.
-    latched = is_episode_topic(channel.topic) or (
+    # Episode events and samples are latched by the cell's contract, also in bags recorded before.
+    latched = CELL_LATCHED.accepts(channel.topic) or (
         bool(offers) and all(offer.get("durability") == "transient_local" for offer in offers))
     depth = max((int(offer.get("depth") or 0) for offer in offers), default=0)
     return PlaybackTopic(channel.topic, type_name, reliable, latched, depth)
