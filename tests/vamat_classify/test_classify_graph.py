@@ -55,7 +55,10 @@ def test_fusion_gets_events_sent_before_it_matched_and_skips_older_ones(start_no
     episodes.publish(end("ep_before"))  # history by the time the fusion node starts
     fusion = start_node("vamat_classify", "fusion", params={"grace_s": 0.5})
     fusion.wait_for_log("fusing", 60.0)
-    episodes.publish(end("ep_after"))  # long before discovery matched the two: only latching delivers it
+    # As the orchestrator does: write once our side has matched. The fusion node's side may not
+    # have yet; a volatile subscriber would then lose the END, a latched one gets it.
+    ros_client.wait_for(lambda: episodes.get_subscription_count() >= 1, 30.0, "our writer matched fusion")
+    episodes.publish(end("ep_after"))
     fusion.wait_for_log("episode ep_after ended without votes", 60.0)
     time.sleep(1.0)
     assert "ep_before" not in fusion.log()
