@@ -8,7 +8,6 @@ both reports name every episode against the ground truth of the bag they replaye
 
 from __future__ import annotations
 
-import subprocess
 import sys
 from pathlib import Path
 
@@ -17,6 +16,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "tests" / "vamat_classify"))
+from cell_runs import run_cell  # noqa: E402
 from classify_synth import tiny_preprocess, write_synthetic_bag  # noqa: E402
 from test_playback import LATCHED, RELIABLE  # noqa: E402
 
@@ -25,7 +25,6 @@ from vamat_cell.core.bag_writer import BagWriter  # noqa: E402
 from vamat_cell.core.playback import PlaybackReader, TopicSelection  # noqa: E402
 from vamat_cell.core.run_report import episode_results  # noqa: E402
 
-RUN_CELL = REPO / "scripts" / "run_cell.py"
 RUN_TIMEOUT_S = 240.0
 
 
@@ -61,18 +60,13 @@ def as_recorded(source: Path, target: Path) -> Path:
 
 def replay(bag: Path, run_id: str, checkpoint: Path, cwd: Path, *topics: str) -> str:
     """Run ``run_cell.py --replay`` with the vision classifier only; return its output."""
-    command = [sys.executable, str(RUN_CELL), "--replay", str(bag), "--run-id", run_id,
-               "--only", "recorder,vision_classifier,fusion,bag_player",
-               "--set", f"vision_classifier.checkpoint={checkpoint}",
-               "--set", "fusion.modalities=[vision]",
-               "--set", f"bag_player.topics={list(('cell/episode', 'cell/samples/vision', *topics))}"]
-    try:
-        done = subprocess.run(command, cwd=cwd, capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
-    except subprocess.TimeoutExpired as error:
-        pytest.fail(f"the replay did not end within {RUN_TIMEOUT_S} s:\n{error.stdout}\n{error.stderr}")
-    output = f"{done.stdout}\n{done.stderr}"
-    assert done.returncode == 0, output
-    return output
+    replayed = ["cell/episode", "cell/samples/vision", *topics]
+    run = run_cell(cwd, ["--replay", str(bag), "--run-id", run_id,
+                         "--only", "recorder,vision_classifier,fusion,bag_player",
+                         "--set", f"vision_classifier.checkpoint={checkpoint}",
+                         "--set", "fusion.modalities=[vision]", "--set", f"bag_player.topics={replayed}"],
+                   RUN_TIMEOUT_S)
+    return run.output()
 
 
 def decisions(bag: Path) -> dict[str, tuple[str, list[float]]]:

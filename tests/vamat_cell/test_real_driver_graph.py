@@ -9,19 +9,17 @@ later in the same domain. The episode must end and the bag must hold that camera
 from __future__ import annotations
 
 import importlib.util
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
 import yaml
+from cell_runs import CellRun
 from conftest import TEST_NODES
 
 from vamat_cell.core.bag_reader import BagReader
 
 REPO = Path(__file__).resolve().parents[2]
-RUN_CELL = REPO / "scripts" / "run_cell.py"
 REALSENSE_CONFIG = REPO / "ros_ws" / "src" / "vamat_cell" / "config" / "cell_realsense.yaml"
 CLASSIFIERS = {"vision_classifier", "touch_classifier", "audio_classifier", "fusion"}
 OBJECT_ID = "study63_000"
@@ -50,19 +48,13 @@ def realsense_cell_without_classifiers(path: Path) -> Path:
 @pytest.mark.skipif(bool(MISSING), reason=f"sensor nodes not written yet: {MISSING}")
 def test_the_cell_runs_with_an_independent_camera(start_node, ros_domain: int, tmp_path: Path) -> None:
     config = realsense_cell_without_classifiers(tmp_path / "cell.yaml")
-    cell = subprocess.Popen([sys.executable, str(RUN_CELL), "--config", str(config), "--run-id", "driver",
-                             "--domain-id", str(ros_domain)], cwd=tmp_path, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+    cell = CellRun(tmp_path, ["--config", str(config), "--run-id", "driver", "--domain-id", str(ros_domain)])
     time.sleep(3.0)  # the launcher must wait for a driver that comes up after it
     camera = start_node(script=TEST_NODES / "independent_camera.py",
                         params={"width": CAMERA_WIDTH_PX, "height": CAMERA_WIDTH_PX})
-    try:
-        output, _ = cell.communicate(timeout=RUN_TIMEOUT_S)
-    except subprocess.TimeoutExpired:
-        cell.kill()
-        output, _ = cell.communicate()
-        pytest.fail(f"the cell did not finish within {RUN_TIMEOUT_S} s:\n{output}\n{camera.log()}")
-    assert cell.returncode == 0, f"{output}\n{camera.log()}"
+    code = cell.finish(RUN_TIMEOUT_S)
+    output = cell.output()
+    assert code == 0, f"{output}\n{camera.log()}"
     assert "started camera" not in output  # external: the launcher started no camera
 
     with BagReader(tmp_path / "bags" / "driver") as reader:
