@@ -52,6 +52,9 @@ def test_views_captured_first_and_mapped_as_they_arrive_give_the_same_plan(scene
     planner = AttentionPlanner(CONFIG)
     requests = planner.exploration_requests(obj.mesh, 11)
     assert [seed for _, seed in requests] == [11, 12, 13]
+    planner.prepare(obj.mesh)  # the node does this while the first view is rendered
+    prepared = planner.vertex_saliency(obj.mesh)
+    assert prepared is planner.vertex_saliency(obj.mesh) and prepared.shape == (len(obj.mesh.vertices),)
     captures = [capture(pose, seed) for pose, seed in requests]
     all_maps = [planner.view_maps(obj.mesh, shot) for shot in captures]
     assert_same_plan(planner.plan_attention(obj.mesh, captures, 4, 6, all_maps),

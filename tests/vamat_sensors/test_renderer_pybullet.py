@@ -111,6 +111,21 @@ def test_switching_objects_uses_the_cache_and_renders_the_same(renderer: Rendere
     assert first.depth_m.tobytes() != other.depth_m.tobytes()
 
 
+def test_an_object_prepared_ahead_renders_as_one_loaded_by_its_first_render(renderer: Renderer) -> None:
+    # The camera node prepares each announced object before its first capture is asked for.
+    cup, box = make_object("cup", seed=3), make_object("box", seed=4)
+    pose = look_at(np.array([0.25, 0.1, 0.2]))
+    with Renderer(renderer.config) as ahead:
+        ahead.prepare(box)
+        ahead.prepare(cup)  # the last one prepared is the one in view
+        ahead.prepare(cup)
+        prepared = ahead.render(cup, pose, 9)
+    with Renderer(renderer.config) as fresh:
+        loaded = fresh.render(cup, pose, 9)
+    assert prepared.color_rgb.tobytes() == loaded.color_rgb.tobytes()
+    assert prepared.depth_m.tobytes() == loaded.depth_m.tobytes()
+
+
 @pytest.mark.parametrize(("pose", "reason"), [
     (look_at(np.array([0.01, 0.0, 0.0])), "inside"),
     (look_at(np.array([0.3, 0.0, 0.0]), target=(0.6, 0.0, 0.0)), "not looking at the object"),

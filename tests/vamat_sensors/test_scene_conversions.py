@@ -1,12 +1,13 @@
-"""What a simulator reads of a serialized ObjectInfo, against rclpy's own serialization."""
+"""What a simulator (and the attention node) reads of a serialized ObjectInfo, against rclpy's own."""
 
+import numpy as np
 import pytest
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Header
 
-from vamat_sensors.conversions import ConversionError
+from vamat_sensors.conversions import ConversionError, msg_to_mesh
 from vamat_sensors.core.object_library import load_object_set
-from vamat_sensors.scene_conversions import object_info_msg, read_announcement
+from vamat_sensors.scene_conversions import object_info_msg, read_announcement, read_object_mesh
 
 
 @pytest.fixture(scope="module")
@@ -44,3 +45,34 @@ def test_truncated_announcement_is_refused(objects: dict) -> None:
     data = serialize_message(object_info_msg(next(iter(objects.values())), Header(frame_id="object")))
     with pytest.raises(ConversionError):
         read_announcement(data[:-3])
+
+
+@pytest.mark.parametrize("frame_id", ["", "o", "object", "an_object_frame"])
+def test_mesh_read_from_the_bytes_is_rclpys_mesh(objects: dict, frame_id: str) -> None:
+    for scene_object in objects.values():
+        msg = object_info_msg(scene_object, Header(frame_id=frame_id))
+        msg.category = "c" * len(frame_id)  # the fourth string, before the mesh: every padding too
+        announcement, mesh = read_object_mesh(serialize_message(msg))
+        assert announcement == read_announcement(serialize_message(msg))
+        expected = msg_to_mesh(msg.mesh)
+        np.testing.assert_array_equal(mesh.vertices, expected.vertices)
+        np.testing.assert_array_equal(mesh.faces, expected.faces)
+        assert mesh.vertices.flags.writeable and mesh.faces.dtype == np.int64
+
+
+def test_mesh_of_an_empty_announcement_is_empty() -> None:
+    from vamat_msgs.msg import ObjectInfo
+
+    announcement, mesh = read_object_mesh(serialize_message(ObjectInfo(object_id="x", bounding_radius_m=0.5)))
+    assert (announcement.object_id, announcement.bounding_radius_m) == ("x", 0.5)
+    assert mesh.vertices.shape == (0, 3) and mesh.faces.shape == (0, 3)
+
+
+def test_mesh_with_a_bad_triangle_or_cut_short_is_refused(objects: dict) -> None:
+    msg = object_info_msg(next(iter(objects.values())), Header(frame_id="object"))
+    data = serialize_message(msg)
+    with pytest.raises(ConversionError, match="ends inside"):
+        read_object_mesh(data[:4 + len(data) // 16 * 8])  # half the body, still 8-byte whole
+    msg.mesh.triangles[0].vertex_indices[0] = len(msg.mesh.vertices)
+    with pytest.raises(ConversionError, match="vertices that do not exist"):
+        read_object_mesh(serialize_message(msg))

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import rclpy
+import trimesh
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException
@@ -37,7 +38,9 @@ from vamat_attention.core.planner import (
 from vamat_msgs.msg import InterestPoints, ObjectInfo, Viewpoints
 from vamat_msgs.srv import CaptureView, PlanSampling
 from vamat_sensors import conversions as sensor_conversions
+from vamat_sensors.conversions import ConversionError
 from vamat_sensors.core.scene_object import wrong_object
+from vamat_sensors.scene_conversions import read_object_mesh
 
 #: Every parameter: name -> (default, description). Defaults also live in config/attention.yaml.
 PARAMETERS: dict[str, tuple[object, str]] = {
@@ -90,13 +93,13 @@ class AttentionNode(Node):
         self.config = AttentionNodeConfig(PlannerConfig(**planner_fields), value["camera_service"],
                                           float(value["capture_timeout_s"]), value["frame_id"])
         self._planner = AttentionPlanner(self.config.planner)
-        self._object: tuple[str, object] | None = None  # (object_id, trimesh mesh)
+        self._object: tuple[str, trimesh.Trimesh] | None = None  # (object_id, mesh)
 
         self._io_group = ReentrantCallbackGroup()  # camera answers and timers, served while a plan awaits
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.create_subscription(ObjectInfo, "scene/object", self._on_object, latched,
-                                 callback_group=self._io_group)
+                                 callback_group=self._io_group, raw=True)
         self._camera = self.create_client(CaptureView, self.config.camera_service,
                                           callback_group=self._io_group)
         self._points_pub = self.create_publisher(InterestPoints, "attention/interest_points", latched)
@@ -110,10 +113,19 @@ class AttentionNode(Node):
         self.get_logger().info(f"attention ready: {self.config.planner.exploration_views} exploration views, "
                                f"weights {self.config.planner.weights}, camera {self.config.camera_service}")
 
-    def _on_object(self, msg: ObjectInfo) -> None:
-        mesh = sensor_conversions.msg_to_mesh(msg.mesh)
-        self._object = (msg.object_id, mesh)
-        self.get_logger().info(f"current object: {msg.object_id} ({len(mesh.faces)} faces)")
+    def _on_object(self, data: bytes) -> None:
+        """Take the announced object's mesh straight from the bytes (rclpy's message costs milliseconds)."""
+        try:
+            announcement, mesh = read_object_mesh(data)
+        except ConversionError as error:
+            self.get_logger().error(f"unreadable scene/object announcement ignored: {error}")
+            return
+        if self._object is not None and self._object[0] == announcement.object_id and (
+                np.array_equal(self._object[1].vertices, mesh.vertices)
+                and np.array_equal(self._object[1].faces, mesh.faces)):
+            return  # announced again: keep the mesh, and what the planner cached for it
+        self._object = (announcement.object_id, mesh)
+        self.get_logger().info(f"current object: {announcement.object_id} ({len(mesh.faces)} faces)")
 
     async def _on_plan(self, request: PlanSampling.Request,
                        response: PlanSampling.Response) -> PlanSampling.Response:
@@ -162,6 +174,7 @@ class AttentionNode(Node):
         futures = [self._camera.call_async(CaptureView.Request(
             camera_pose=sensor_conversions.matrix_to_pose(pose), seed=view_seed, object_id=object_id))
             for pose, view_seed in self._planner.exploration_requests(mesh, seed)]
+        self._planner.prepare(mesh)  # while the camera renders the first view
         deadline = self.create_timer(timeout, lambda: [future.cancel() for future in futures],
                                      callback_group=self._io_group)
         captures, all_maps = [], []

@@ -15,7 +15,7 @@ from std_msgs.msg import Header
 from vamat_msgs.srv import CaptureView
 from vamat_sensors import camera_conversions, conversions
 from vamat_sensors.core.camera_model import CameraPoseError
-from vamat_sensors.core.renderer import Renderer, RendererConfig
+from vamat_sensors.core.renderer import Renderer, RendererConfig, RenderError
 from vamat_sensors.core.scene_object import SceneObject
 from vamat_sensors.sensor_node import SimulatedSensorNode, spin_node
 
@@ -69,6 +69,13 @@ class CameraNode(SimulatedSensorNode):
             f"camera ready: {len(self.objects)} objects of '{self.config.object_set}', "
             f"{self.config.renderer.width}x{self.config.renderer.height}, "
             f"{self.config.renderer.vertical_fov_deg} deg vertical field of view")
+
+    def on_new_object(self, scene_object: SceneObject) -> None:
+        """Load the new object into the renderer now: the first capture of an episode comes soon."""
+        try:
+            self._renderer.prepare(scene_object)
+        except RenderError as error:  # its captures will fail with the same reason
+            self.get_logger().error(f"cannot load {scene_object.object_id} into the renderer: {error}")
 
     def _capture(self, request: CaptureView.Request, response: CaptureView.Response,
                  current: SceneObject) -> CaptureView.Response:

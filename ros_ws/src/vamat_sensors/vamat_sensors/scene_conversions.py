@@ -6,6 +6,8 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass
 
+import numpy as np
+import trimesh
 from shape_msgs.msg import Mesh
 from std_msgs.msg import Header
 
@@ -43,6 +45,51 @@ class Announcement:
     bounding_radius_m: float
 
 
+class _CdrReader:
+    """Reads plain CDR (XCDR1) fields in order from a serialized message; alignment is from the body."""
+
+    def __init__(self, data: bytes) -> None:
+        self.order = CDR_BYTE_ORDER.get(bytes(data[:2]))
+        self.body = memoryview(data)[4:]
+        if self.order is None or len(self.body) < 8 or len(self.body) % 8:
+            raise ConversionError(f"not a CDR-serialized ObjectInfo ({len(data)} bytes)")
+        self.offset = 0
+
+    def skip(self, size: int, align: int) -> int:
+        """Return the offset of the next ``size`` bytes aligned to ``align``, and skip them."""
+        start = self.offset + -self.offset % align
+        if start + size > len(self.body):
+            raise ConversionError("ObjectInfo ends inside its fields")
+        self.offset = start + size
+        return start
+
+    def uint32(self) -> int:
+        return struct.unpack_from(self.order + "I", self.body, self.skip(4, 4))[0]
+
+    def string(self) -> str:
+        length = self.uint32()  # with the terminating NUL
+        if not 1 <= length <= len(self.body) - self.offset:
+            raise ConversionError(f"ObjectInfo has a string of impossible length {length}")
+        start = self.skip(length, 1)
+        return bytes(self.body[start:start + length - 1]).decode()
+
+    def array(self, dtype: str, shape: tuple[int, int]) -> np.ndarray:
+        """A sequence of ``shape[0]`` elements of ``shape[1]`` ``dtype`` numbers, copied out."""
+        item = np.dtype(dtype).newbyteorder(self.order)
+        if shape[0] == 0:
+            return np.empty(shape, dtype=item.newbyteorder("="))
+        count = shape[0] * shape[1]
+        values = np.frombuffer(self.body, item, count, self.skip(count * item.itemsize, item.itemsize))
+        return values.reshape(shape).astype(item.newbyteorder("="))
+
+    def float64(self) -> float:
+        return struct.unpack_from(self.order + "d", self.body, self.skip(8, 8))[0]
+
+    def last_float64(self) -> float:
+        """The message's final float64, which is 8-aligned at the end of the body."""
+        return struct.unpack_from(self.order + "d", self.body, len(self.body) - 8)[0]
+
+
 def read_announcement(data: bytes) -> Announcement:
     """Read object_id, name and bounding_radius_m from a serialized (CDR) ObjectInfo.
 
@@ -51,19 +98,27 @@ def read_announcement(data: bytes) -> Announcement:
     message raw instead. The fields it reads are the leading strings (after the header's stamp
     and frame_id) and the final float64, so the mesh between them is skipped, whatever its size.
     """
-    order = CDR_BYTE_ORDER.get(bytes(data[:2]))
-    body = memoryview(data)[4:]
-    if order is None or len(body) < 8 or len(body) % 8:
-        raise ConversionError(f"not a CDR-serialized ObjectInfo ({len(data)} bytes)")
-    offset, strings = 8, []  # stamp: int32 sec, uint32 nanosec
-    for _ in range(3):  # header.frame_id, object_id, name: uint32 length (with the NUL), bytes
-        offset += -offset % 4
-        if offset + 4 > len(body):
-            raise ConversionError("ObjectInfo ends inside its leading strings")
-        (length,) = struct.unpack_from(order + "I", body, offset)
-        if not 1 <= length <= len(body) - offset - 4:
-            raise ConversionError(f"ObjectInfo has a string of impossible length {length}")
-        strings.append(bytes(body[offset + 4:offset + 3 + length]).decode())
-        offset += 4 + length
-    (radius,) = struct.unpack_from(order + "d", body, len(body) - 8)  # float64, last and 8-aligned
-    return Announcement(object_id=strings[1], name=strings[2], bounding_radius_m=radius)
+    reader = _CdrReader(data)
+    reader.skip(8, 4)  # header.stamp: int32 sec, uint32 nanosec
+    _, object_id, name = (reader.string() for _ in range(3))  # header.frame_id first
+    return Announcement(object_id=object_id, name=name, bounding_radius_m=reader.last_float64())
+
+
+def read_object_mesh(data: bytes) -> tuple[Announcement, trimesh.Trimesh]:
+    """Read a serialized (CDR) ObjectInfo's announcement and mesh, as numpy arrays straight from the bytes.
+
+    For a node that needs the mesh (the attention node): the same mesh as ``msg_to_mesh`` of
+    rclpy's message, without the 5 to 9 ms of Python objects per announcement.
+    """
+    reader = _CdrReader(data)
+    reader.skip(8, 4)
+    _, object_id, name, _ = (reader.string() for _ in range(4))  # frame_id, object_id, name, category
+    faces = reader.array("u4", (reader.uint32(), 3)).astype(np.int64)  # MeshTriangle: uint32[3]
+    vertices = reader.array("f8", (reader.uint32(), 3))  # geometry_msgs/Point: x, y, z
+    radius = reader.float64()
+    if reader.offset != len(reader.body):
+        raise ConversionError("ObjectInfo has bytes after its bounding radius")
+    if faces.size and faces.max() >= len(vertices):
+        raise ConversionError("mesh triangles index vertices that do not exist")
+    announcement = Announcement(object_id=object_id, name=name, bounding_radius_m=radius)
+    return announcement, trimesh.Trimesh(vertices=vertices, faces=faces, process=False)

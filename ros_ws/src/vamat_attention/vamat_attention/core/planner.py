@@ -137,6 +137,11 @@ class AttentionPlanner:
             self._cached_mesh = mesh
         return self._cached_saliency
 
+    def prepare(self, mesh: trimesh.Trimesh) -> None:
+        """Compute what depends on the mesh alone now (its saliency), e.g. while the first view is taken."""
+        if self.config.curvature_source == "mesh":
+            self.vertex_saliency(mesh)
+
     def curvature_map(self, mesh: trimesh.Trimesh, shot: Capture) -> np.ndarray:
         """Return the view's curvature saliency from the configured source."""
         if self.config.curvature_source == "depth":

@@ -195,6 +195,10 @@ class Renderer:
         LOGGER.debug("loaded %s into renderer (%d faces)", obj.object_id, len(obj.mesh.faces))
         return loaded
 
+    def prepare(self, obj: SceneObject) -> None:
+        """Make ``obj`` the only body in the scene now, so that its first render does not load it."""
+        self._show(obj)
+
     def _show(self, obj: SceneObject) -> None:
         """Make ``obj`` the only body in the scene, at the origin of the world (= object frame)."""
         if self._body_object == obj.object_id:
