@@ -162,7 +162,9 @@ class AttentionNode(Node):
         response.success = True
         response.message = (f"{plan.strategy} plan for {object_id}: {len(plan.interest)} points, "
                             f"{len(plan.viewpoint_poses)} viewpoints")
-        self._publish(plan, header, response, bounding_radius(mesh))
+        # Published once the answer is out: the overlays and markers are for people and the bag,
+        # and the episode's sensing need not wait for them.
+        self.executor.create_task(self._publish, plan, header, response, bounding_radius(mesh))
         return response
 
     async def _explore(self, object_id: str, mesh: object,
