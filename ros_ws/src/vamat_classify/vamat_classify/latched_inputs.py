@@ -20,10 +20,14 @@ LATCHED_INPUT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE
 
 
 class StartTime:
-    """When a node started, to tell live messages from the publisher's history."""
+    """When a node started, to tell live messages from the publisher's history.
+
+    DDS source timestamps are the publisher's system time: across hosts this needs their clocks
+    synchronized (NTP, PTP), as a recorded bag's timeline does anyway.
+    """
 
     def __init__(self) -> None:
-        self.ns = time.time_ns()  # DDS source timestamps are system time
+        self.ns = time.time_ns()
 
     def predates(self, message_info: dict) -> bool:
         """Whether a message (its rclpy message info) was sent before the node started."""
