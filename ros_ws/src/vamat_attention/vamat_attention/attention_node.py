@@ -199,12 +199,16 @@ class AttentionNode(Node):
         return captures, all_maps
 
     def _publish(self, plan: Plan, header: Header, response: PlanSampling.Response, radius_m: float) -> None:
-        self._points_pub.publish(response.interest_points)
-        self._viewpoints_pub.publish(response.viewpoints)
-        self._markers_pub.publish(conversions.plan_markers(plan, header, 0.05 * radius_m, 0.5 * radius_m))
-        for view in plan.views:
-            overlay = saliency_overlay(view.capture.rgb, view.saliency, view.pixels)
-            self._saliency_pub.publish(sensor_conversions.image_to_msg(overlay, "rgb8", header))
+        """Publish a plan for people and the bag (a task of its own: an error here must not end the node)."""
+        try:
+            self._points_pub.publish(response.interest_points)
+            self._viewpoints_pub.publish(response.viewpoints)
+            self._markers_pub.publish(conversions.plan_markers(plan, header, 0.05 * radius_m, 0.5 * radius_m))
+            for view in plan.views:
+                overlay = saliency_overlay(view.capture.rgb, view.saliency, view.pixels)
+                self._saliency_pub.publish(sensor_conversions.image_to_msg(overlay, "rgb8", header))
+        except Exception:  # a node never dies of a request, nor of showing its answer
+            self.get_logger().error(f"publishing the plan failed:\n{traceback.format_exc()}")
 
 
 def main(args: list[str] | None = None) -> None:
