@@ -16,7 +16,14 @@ from rclpy.serialization import serialize_message
 
 from vamat_cell.core.bag_metadata import QosProfile
 from vamat_cell.core.bag_writer import BagWriter
-from vamat_cell.core.playback import CELL_LATCHED, Pacer, PlaybackError, PlaybackReader, TopicSelection
+from vamat_cell.core.playback import (
+    CELL_LATCHED,
+    EPISODE_TOPICS,
+    Pacer,
+    PlaybackError,
+    PlaybackReader,
+    TopicSelection,
+)
 from vamat_msgs.msg import AudioClip, EpisodeEvent, MaterialDecision, MaterialLabel, Sample
 
 RELIABLE = QosProfile(history="keep_last", depth=50, reliability="reliable", durability="volatile")
@@ -162,6 +169,7 @@ def test_default_replay_holds_episodes_and_samples_but_no_ground_truth(run_bag: 
     ("/cell/samples/audio/extra", False), ("/fusion/decision", False), ("/mycell/episode", False)])
 def test_the_cells_latched_topics_in_any_namespace(topic: str, latched: bool) -> None:
     assert CELL_LATCHED.accepts(topic) == latched
+    assert EPISODE_TOPICS.accepts(topic) == (latched and topic.endswith("/cell/episode"))
 
 
 def test_latched_topics_stay_latched(run_bag: RunBag) -> None:

@@ -27,8 +27,6 @@ logger = logging.getLogger(__name__)
 
 #: What a replay for evaluation publishes: the episodes and their samples, nothing else.
 DEFAULT_TOPICS = ("cell/episode", "cell/samples/.*")
-#: The topic whose messages mark episodes (EpisodeEvent).
-EPISODE_TOPIC = "cell/episode"
 _NS_PER_S = 1_000_000_000
 
 
@@ -62,8 +60,10 @@ class TopicSelection:
         return any(re.fullmatch(pattern, name) for pattern in self.patterns for name in names)
 
 
+#: The topic whose messages mark episodes (EpisodeEvent), in any namespace.
+EPISODE_TOPICS = TopicSelection((r"(.*/)?cell/episode",))
 #: The topics the cell latches (orchestrator.LATCHED_QOS), in any namespace: they replay latched.
-CELL_LATCHED = TopicSelection((r"(.*/)?cell/episode", r"(.*/)?cell/samples/[^/]+"))
+CELL_LATCHED = TopicSelection((*EPISODE_TOPICS.patterns, r"(.*/)?cell/samples/[^/]+"))
 
 
 @dataclass(frozen=True)
@@ -103,11 +103,6 @@ def topic_from_channel(channel: Channel, type_name: str) -> PlaybackTopic:
         bool(offers) and all(offer.get("durability") == "transient_local" for offer in offers))
     depth = max((int(offer.get("depth") or 0) for offer in offers), default=0)
     return PlaybackTopic(channel.topic, type_name, reliable, latched, depth)
-
-
-def is_episode_topic(topic: str) -> bool:
-    """Whether ``topic`` carries episode events (in any namespace)."""
-    return topic.lstrip("/").endswith(EPISODE_TOPIC)
 
 
 class PlaybackReader(BagReader):
@@ -152,7 +147,7 @@ class PlaybackReader(BagReader):
         topics = [topic.topic for topic in self._topics]
         for schema, channel, record in self._raw_messages(topics):
             event = None
-            if schema is not None and is_episode_topic(channel.topic):
+            if schema is not None and EPISODE_TOPICS.accepts(channel.topic):
                 self._register(schema)
                 decoded = self.typestore.deserialize_cdr(record.data, schema.name)
                 event = (decoded.episode_id, int(decoded.event))
