@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from scene_client import announced_mesh
 from sensor_msgs.msg import Image
+from service_msgs.msg import ServiceEventInfo
 
 from vamat_msgs.srv import LoadObject, TactileProbe
 from vamat_sensors import conversions
@@ -72,3 +73,33 @@ def test_tactile_probes_the_loaded_object_from_another_process(start_node, ros_c
     ros_client.wait_for(lambda: len(images) >= 2, timeout_s=10, what="tactile/image_raw")
     assert tactile.alive() and scene.alive(), tactile.log()
 
+
+
+@pytest.mark.graph
+@pytest.mark.parametrize("introspection", ["metadata", "contents"])
+def test_the_sensing_service_records_metadata_unless_told_contents(start_node, ros_client,
+                                                                   introspection: str) -> None:
+    params = {} if introspection == "metadata" else {"service_introspection": introspection}
+    tactile = start_node("vamat_sensors", "tactile", params=params)
+    events = ros_client.subscribe(TactileProbe.Event, "tactile/probe/_service_event")
+    ros_client.wait_for(lambda: ros_client.node.count_publishers("/tactile/probe/_service_event") > 0, 60,
+                        what="the tactile node's service events")
+    refused = ros_client.call(TactileProbe, "tactile/probe", probe_request(np.zeros(3)), timeout_s=90)
+    assert not refused.success, tactile.log()
+    ros_client.wait_for(lambda: len(events) >= 2, timeout_s=10, what="a request's two service events")
+    assert {event.info.event_type for event in events} == {ServiceEventInfo.REQUEST_RECEIVED,
+                                                           ServiceEventInfo.RESPONSE_SENT}
+    if introspection == "metadata":  # the payload is on tactile/image_raw and in the sample, not here
+        assert all(not event.request and not event.response for event in events)
+    else:
+        assert [response.message for event in events for response in event.response] == [refused.message]
+
+
+@pytest.mark.graph
+def test_an_unknown_introspection_setting_stops_the_node_with_its_name(start_node) -> None:
+    tactile = start_node("vamat_sensors", "tactile", params={"service_introspection": "everything"})
+    deadline = time.monotonic() + 60
+    while tactile.alive() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not tactile.alive()
+    assert "service_introspection must be one of metadata, contents, off" in tactile.log()

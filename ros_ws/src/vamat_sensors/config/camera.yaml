@@ -1,6 +1,7 @@
 # The simulated RGB-D camera (vamat_sensors camera_node). Read-only at run time.
 camera:
   ros__parameters:
+    service_introspection: metadata  # service events: metadata (the data is on the sensor topic), contents or off
     object_set: study63            # object set name or manifest path; the scene node's too
     width: 256                     # pixels (ObjectFolder rendered 256x256; the study crops 224)
     height: 256                    # pixels

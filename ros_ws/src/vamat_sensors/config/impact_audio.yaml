@@ -1,6 +1,7 @@
 # The simulated impact microphone (vamat_sensors impact_audio_node). Read-only at run time.
 impact_audio:
   ros__parameters:
+    service_introspection: metadata  # service events: metadata (the data is on the sensor topic), contents or off
     object_set: study63          # object set name or manifest path; the scene node's too
     resolution: 24               # voxels along the longest extent (ObjectFolder used 32^3)
     max_dofs: 12000              # bulky objects are voxelised coarser to stay under this many DOFs

@@ -1,6 +1,7 @@
 # The simulated DIGIT tactile sensor (vamat_sensors tactile_node). Read-only at run time.
 tactile:
   ros__parameters:
+    service_introspection: metadata  # service events: metadata (the data is on the sensor topic), contents or off
     object_set: study63            # object set name or manifest path; the scene node's too
     image_width: 120               # pixels (TACTO renders DIGIT at 120 wide x 160 high; DIGIT streams 320x240)
     image_height: 160              # pixels

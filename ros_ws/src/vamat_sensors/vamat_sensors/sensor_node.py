@@ -5,6 +5,11 @@ follow ``scene/object`` to know what lies in the cell, and serve one sensing ser
 built with ``serve`` refuses a request when no object (or another object than the request names)
 is loaded, answers any unexpected error as a failure instead of dying, and is recorded through
 service introspection.
+
+By default the introspection carries each call's metadata (who, when, which call), not its
+contents: a sensor's answer is already on its sensor topic and, as a ``Sample``, on
+``cell/samples/*``, and copying its images or audio into the service events as well made a third
+copy of every payload (of an episode's 15 MB, 6 MB were those copies).
 """
 
 from __future__ import annotations
@@ -33,17 +38,31 @@ LATCHED = QoSProfile(
 )
 
 
+#: How a sensing service is introspected (``service_introspection``), by parameter value.
+INTROSPECTION = {"metadata": ServiceIntrospectionState.METADATA,
+                 "contents": ServiceIntrospectionState.CONTENTS, "off": ServiceIntrospectionState.OFF}
+
+#: Parameters every simulated sensor has besides its own: name -> (default, description).
+SENSOR_PARAMETERS: dict[str, tuple[object, str]] = {
+    "service_introspection": ("metadata", "service events of the sensing service: metadata, contents or off"),
+}
+
+
 class SimulatedSensorNode(Node):
     """A node that simulates a sensor on the object the scene announces."""
 
     def __init__(self, node_name: str, parameters: dict[str, tuple[object, str]]) -> None:
-        """Declare ``parameters`` (name -> (default, description)) read-only, in one place."""
+        """Declare ``parameters`` (name -> (default, description)) and SENSOR_PARAMETERS read-only."""
         super().__init__(node_name)
+        parameters = {**SENSOR_PARAMETERS, **parameters}
         for name, (default, description) in parameters.items():
             self.declare_parameter(
                 name, default, ParameterDescriptor(description=description, read_only=True)
             )
         self.parameter_values: dict[str, Any] = {name: self.get_parameter(name).value for name in parameters}
+        if self.parameter_values["service_introspection"] not in INTROSPECTION:
+            raise ValueError(f"service_introspection must be one of {', '.join(INTROSPECTION)}, not "
+                             f"'{self.parameter_values['service_introspection']}'")
         self.objects: dict[str, SceneObject] = {}
         self.current: SceneObject | None = None
         self._object_set = ""
@@ -83,9 +102,8 @@ class SimulatedSensorNode(Node):
                 return response
 
         service = self.create_service(srv_type, name, callback)
-        service.configure_introspection(
-            self.get_clock(), qos_profile_system_default, ServiceIntrospectionState.CONTENTS
-        )
+        service.configure_introspection(self.get_clock(), qos_profile_system_default,
+                                        INTROSPECTION[self.parameter_values["service_introspection"]])
         return service
 
     def refuse(self, response: Any, reason: str) -> Any:
