@@ -90,7 +90,6 @@ def test_a_full_node_parses_with_defaults() -> None:
     (cell(fake_node(overrides={"k": [1, "a"]})), "not a ROS parameter value"),
     (cell(fake_node(respawn=True, exit_stops_cell=True)), "cannot respawn"),
     (cell(fake_node(), sigint_timeout_s=0), "must be > 0"),
-    (cell(fake_node(), scheduling="fifo"), "scheduling 'fifo' is not one of batch, normal"),
 ])
 def test_structural_errors_are_one_line_naming_the_problem(data: Any, message: str) -> None:
     with pytest.raises(CellConfigError, match=message) as error:

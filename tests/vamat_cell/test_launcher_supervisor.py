@@ -108,19 +108,3 @@ def test_stop_escalates_to_sigkill_and_leaves_no_process(supervisor: ProcessSupe
     assert codes["stubborn"] == -9 and codes["polite"] is not None
     assert not polite.alive() and not stubborn.alive()
     assert not any(group_members(pid) for pid in groups.values()), "a child outlived the stop"
-
-
-@pytest.mark.parametrize(("scheduling", "policy"), [("batch", os.SCHED_BATCH), ("normal", os.SCHED_OTHER)])
-def test_nodes_start_under_the_cells_scheduling_policy_and_the_launcher_keeps_its_own(
-        tmp_path: Path, console: io.StringIO, scheduling: str, policy: int) -> None:
-    launcher_policy = os.sched_getscheduler(0)
-    supervisor = ProcessSupervisor(dict(os.environ), tmp_path / "logs", ConsoleSink(console),
-                                   scheduling=scheduling)
-    try:
-        # /proc/<pid>/sched names the node's policy; a thread it starts inherits it.
-        supervisor.start(shell_node("worker", "grep '^policy' /proc/$$/sched"))
-        (node_exit,) = wait_for_exits(supervisor, 1)
-    finally:
-        supervisor.stop(1.0, 1.0)
-    assert node_exit.last_lines[0].split()[-1] == str(policy), node_exit.last_lines
-    assert os.sched_getscheduler(0) == launcher_policy

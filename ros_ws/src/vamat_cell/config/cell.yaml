@@ -13,7 +13,6 @@ cell:
   startup_timeout_s: 120      # the classifiers load their models at start
   sigint_timeout_s: 10        # on stop: SIGINT, then SIGTERM after this, ...
   sigterm_timeout_s: 5        # ... then SIGKILL after this
-  scheduling: batch           # nodes run under SCHED_BATCH: a waking node does not preempt another's work
   nodes:
     - name: recorder          # first, so that it sees every topic and service of the run
       package: vamat_cell

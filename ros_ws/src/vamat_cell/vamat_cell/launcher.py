@@ -90,10 +90,8 @@ def run(plan: CellPlan, domain_id: int, stop: threading.Event, serve: bool = Fal
                                                              sort_keys=False))
     env = isolated_environment(domain_id, dds_profile=installed_config("fastdds.xml"))
     env.update(ROS_LOG_DIR=str(logs / "ros"), RCUTILS_COLORIZED_OUTPUT="0")
-    supervisor = ProcessSupervisor(env, logs, ConsoleSink(sys.stdout, colour=sys.stdout.isatty()),
-                                   scheduling=plan.scheduling)
-    logger.info("run %s in ROS domain %d, nodes scheduled %s; logs in %s", plan.run_id, domain_id,
-                plan.scheduling, logs)
+    supervisor = ProcessSupervisor(env, logs, ConsoleSink(sys.stdout, colour=sys.stdout.isatty()))
+    logger.info("run %s in ROS domain %d; logs in %s", plan.run_id, domain_id, logs)
     code: int | None = None
     try:
         # The node that ends the run (the orchestrator) starts once every other node is up,

@@ -7,7 +7,6 @@ A cell config is a YAML file with one top-level ``cell:`` mapping::
       run_dir: runs               # a run's logs go to <run_dir>/<run_id>/logs/<node>.log
       bag_dir: bags               # the recorder writes <bag_dir>/<run_id>/
       startup_timeout_s: 60       # how long to wait for every node's services and topics
-      scheduling: batch           # the nodes' scheduling policy (SCHEDULING_POLICIES)
       nodes:
         - name: scene
           package: vamat_sensors
@@ -38,13 +37,6 @@ NODE_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 NAMESPACE = re.compile(r"^/([A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*)?$")
 #: A service or topic name, relative ("scene/load_object") or absolute ("/scene/load_object").
 GRAPH_NAME = re.compile(r"^/?[A-Za-z_~{][A-Za-z0-9_{}]*(/[A-Za-z_{][A-Za-z0-9_{}]*)*$")
-
-
-#: How the launched nodes are scheduled. "batch" (Linux SCHED_BATCH): a node that wakes up (a
-#: message, an answer) does not preempt another node's computation but waits for its time slice;
-#: the cell's nodes are throughput work, and on a 2-core machine this halves the context switches
-#: of an episode. "normal" is the kernel's default (SCHED_OTHER).
-SCHEDULING_POLICIES = ("batch", "normal")
 
 
 class CellConfigError(ValueError):
@@ -110,7 +102,6 @@ class CellConfig:
     startup_timeout_s: float = 60.0  # for every awaited service and topic to appear
     sigint_timeout_s: float = 10.0  # on shutdown, how long SIGINT may take before SIGTERM
     sigterm_timeout_s: float = 5.0  # then how long SIGTERM may take before SIGKILL
-    scheduling: str = "batch"  # the nodes' Linux scheduling policy: batch (SCHED_BATCH) or normal
     source: str = "<cell config>"  # the file it came from, for messages
 
     def validate(self) -> None:
@@ -120,9 +111,6 @@ class CellConfig:
                 raise CellConfigError(f"namespace '{self.namespace}' is not an absolute ROS namespace")
             if min(self.startup_timeout_s, self.sigint_timeout_s, self.sigterm_timeout_s) <= 0:
                 raise CellConfigError("startup_timeout_s, sigint_timeout_s and sigterm_timeout_s must be > 0")
-            if self.scheduling not in SCHEDULING_POLICIES:
-                choices = ", ".join(SCHEDULING_POLICIES)
-                raise CellConfigError(f"scheduling '{self.scheduling}' is not one of {choices}")
             if not self.nodes:
                 raise CellConfigError("names no nodes")
             seen: set[str] = set()

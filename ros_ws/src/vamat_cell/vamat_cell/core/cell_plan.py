@@ -57,7 +57,6 @@ class CellPlan:
     startup_timeout_s: float
     sigint_timeout_s: float
     sigterm_timeout_s: float
-    scheduling: str  # one of cell_config.SCHEDULING_POLICIES
     source: str
 
     def as_dict(self) -> dict[str, Any]:
@@ -90,7 +89,7 @@ def plan_cell(config: CellConfig, run_id: str | None = None, config_dir: Path | 
         except CellConfigError as error:
             raise CellConfigError(f"{config.source}: node '{node.name}': {error}") from None
     return CellPlan(run_id, run_path, bag_path, tuple(nodes), config.startup_timeout_s,
-                    config.sigint_timeout_s, config.sigterm_timeout_s, config.scheduling, config.source)
+                    config.sigint_timeout_s, config.sigterm_timeout_s, config.source)
 
 
 def new_run_id(run_root: Path, bag_root: Path, now: datetime) -> str:

@@ -5,7 +5,6 @@ node and every child it starts; signals go to the whole group and a node counts 
 only when no live process of its group is left (checked in ``/proc``, because an orphaned
 child's zombie may never be reaped in a container whose init does not reap). Stopping
 escalates SIGINT -> SIGTERM -> SIGKILL with timeouts, so no process outlives the cell.
-A node starts under the cell's scheduling policy, which it inherits from the thread that forks it.
 """
 
 from __future__ import annotations
@@ -19,7 +18,7 @@ import subprocess
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
@@ -107,33 +106,6 @@ class ConsoleSink:
                 self._stream = None
 
 
-#: The Linux policy of each name in cell_config.SCHEDULING_POLICIES.
-SCHEDULING_POLICY = {"batch": os.SCHED_BATCH, "normal": os.SCHED_OTHER}
-
-
-@contextlib.contextmanager
-def forked_with_policy(policy: int) -> Iterator[None]:
-    """Run the block with this thread under ``policy``: a process forked in it inherits the policy.
-
-    The thread's own policy is restored afterwards. Where the kernel refuses the change the
-    block runs under the thread's policy, with a warning.
-    """
-    previous, previous_param = os.sched_getscheduler(0), os.sched_getparam(0)
-    if previous == policy:
-        yield
-        return
-    try:
-        os.sched_setscheduler(0, policy, os.sched_param(0))
-    except OSError as error:
-        logger.warning("cannot start nodes under scheduling policy %d: %s", policy, error)
-        yield
-        return
-    try:
-        yield
-    finally:
-        os.sched_setscheduler(0, previous, previous_param)
-
-
 def group_members(pgid: int) -> list[int]:
     """Return the pids of the live (not zombie) processes in process group ``pgid``."""
     members = []
@@ -155,9 +127,8 @@ class NodeProcess:
     """One node's process group; its output goes to its log file, the console and a tail buffer."""
 
     def __init__(self, launch: NodeLaunch, env: Mapping[str, str], log_path: Path, sink: ConsoleSink,
-                 tail_lines: int = 20, scheduling: str = "normal") -> None:
+                 tail_lines: int = 20) -> None:
         self.launch = launch
-        self._policy = SCHEDULING_POLICY[scheduling]
         self._env = dict(env)
         self._log_path = log_path
         self._sink = sink
@@ -178,10 +149,9 @@ class NodeProcess:
         log_file = self._log_path.open("a", buffering=1, errors="replace")
         log_file.write(f"--- start {self.starts + 1}: {' '.join(self.launch.command)}\n")
         try:
-            with forked_with_policy(self._policy):
-                self._process = subprocess.Popen(self.launch.command, stdin=subprocess.DEVNULL,
-                                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                                 env=self._env, start_new_session=True)
+            self._process = subprocess.Popen(self.launch.command, stdin=subprocess.DEVNULL,
+                                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=self._env,
+                                             start_new_session=True)
         except OSError as error:
             log_file.close()
             raise NodeStartError(f"cannot start node '{self.launch.name}': {error}") from None
@@ -228,9 +198,8 @@ class ProcessSupervisor:
     """Start a cell's nodes, watch them, respawn or report the ones that exit, stop them all."""
 
     def __init__(self, env: Mapping[str, str], log_dir: Path, sink: ConsoleSink, tail_lines: int = 20,
-                 clock: Callable[[], float] = time.monotonic, scheduling: str = "normal") -> None:
+                 clock: Callable[[], float] = time.monotonic) -> None:
         self._env = env
-        self._scheduling = scheduling
         self._log_dir = log_dir
         self._sink = sink
         self._tail_lines = tail_lines
@@ -241,7 +210,7 @@ class ProcessSupervisor:
 
     def start(self, launch: NodeLaunch) -> NodeProcess:
         log_path = self._log_dir / f"{launch.name}.log"
-        node = NodeProcess(launch, self._env, log_path, self._sink, self._tail_lines, self._scheduling)
+        node = NodeProcess(launch, self._env, log_path, self._sink, self._tail_lines)
         node.start()
         self._nodes[launch.name] = node
         self._running.add(launch.name)
