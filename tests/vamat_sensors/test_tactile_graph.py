@@ -74,7 +74,6 @@ def test_tactile_probes_the_loaded_object_from_another_process(start_node, ros_c
     assert tactile.alive() and scene.alive(), tactile.log()
 
 
-
 @pytest.mark.graph
 @pytest.mark.parametrize("introspection", ["metadata", "contents"])
 def test_the_sensing_service_records_metadata_unless_told_contents(start_node, ros_client,
@@ -82,17 +81,18 @@ def test_the_sensing_service_records_metadata_unless_told_contents(start_node, r
     params = {} if introspection == "metadata" else {"service_introspection": introspection}
     tactile = start_node("vamat_sensors", "tactile", params=params)
     events = ros_client.subscribe(TactileProbe.Event, "tactile/probe/_service_event")
-    ros_client.wait_for(lambda: ros_client.node.count_publishers("/tactile/probe/_service_event") > 0, 60,
-                        what="the tactile node's service events")
-    refused = ros_client.call(TactileProbe, "tactile/probe", probe_request(np.zeros(3)), timeout_s=90)
-    assert not refused.success, tactile.log()
-    ros_client.wait_for(lambda: len(events) >= 2, timeout_s=10, what="a request's two service events")
+    deadline = time.monotonic() + 30
+    while len(events) < 2:  # events are volatile: calls before our reader matched go unseen
+        assert time.monotonic() < deadline, f"no service events within 30 s:\n{tactile.log()}"
+        refused = ros_client.call(TactileProbe, "tactile/probe", probe_request(np.zeros(3)), timeout_s=90)
+        assert not refused.success, tactile.log()
+        time.sleep(0.2)
     assert {event.info.event_type for event in events} == {ServiceEventInfo.REQUEST_RECEIVED,
                                                            ServiceEventInfo.RESPONSE_SENT}
     if introspection == "metadata":  # the payload is on tactile/image_raw and in the sample, not here
         assert all(not event.request and not event.response for event in events)
     else:
-        assert [response.message for event in events for response in event.response] == [refused.message]
+        assert {response.message for event in events for response in event.response} == {refused.message}
 
 
 @pytest.mark.graph

@@ -9,7 +9,7 @@ service introspection.
 By default the introspection carries each call's metadata (who, when, which call), not its
 contents: a sensor's answer is already on its sensor topic and, as a ``Sample``, on
 ``cell/samples/*``, and copying its images or audio into the service events as well made a third
-copy of every payload (of an episode's 15 MB, 6 MB were those copies).
+copy of every payload (69 of the 182 MB that the episode benchmark's 12 episodes recorded).
 """
 
 from __future__ import annotations
