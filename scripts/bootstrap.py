@@ -120,7 +120,7 @@ def run_logged(command: list[str], log_file: Path, env: dict[str, str] | None = 
 @contextlib.contextmanager
 def setup_lock() -> Iterator[None]:
     """Serialise setup between processes started at the same time (tests, CI, users)."""
-    lock_file = venv_dir().parent / f".{venv_dir().name}.lock"
+    lock_file = venv_dir().with_name(f"{venv_dir().name}.lock")
     lock_file.parent.mkdir(parents=True, exist_ok=True)
     with lock_file.open("w") as handle:
         fcntl.flock(handle, fcntl.LOCK_EX)
