@@ -14,6 +14,7 @@
   <exec_depend>shape_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>service_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>vamat_msgs</exec_depend>
   <!-- the main job trains and reports with these; the nodes themselves do not import them -->
   <exec_depend>vamat_sensors</exec_depend>

@@ -25,3 +25,4 @@ orchestrator:
     fusion_node: fusion       # ... and, with wait_for_decision, until this node hears cell/episode and a classifier
                               # the samples of each modality it fuses (its parameter 'modalities') ("": do not)
     wait_for_subscribers_s: 10.0  # ... at most this long
+    start_on_trigger: false   # true: each episode waits until orchestrator/start_episode (std_srvs/Trigger) is called

@@ -7,7 +7,9 @@ own thread and calls services asynchronously, while an executor in another threa
 responses; a failed call is retried a bounded number of times, then the episode is aborted with
 the reason and the run goes on with the next one. With ``concurrent_sensing`` the three
 modalities are sensed at once (each sensor's requests in order), as separate sensor nodes allow;
-without it one request runs at a time, as a single arm carrying every sensor would.
+without it one request runs at a time, as a single arm carrying every sensor would. With
+``start_on_trigger`` each episode waits until ``orchestrator/start_episode`` is called: a person
+puts the object in front of real sensors first, or a benchmark does its own work in between.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from rclpy.parameter_client import AsyncParameterClient
 from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
+from std_srvs.srv import Trigger
 
 from vamat_cell import conversions
 from vamat_cell.core.episodes import EpisodeSpec, SampleCounts, plan_episodes
@@ -67,6 +70,7 @@ class OrchestratorConfig:
     wait_for_subscribers_s: float
     recorder_node: str
     fusion_node: str
+    start_on_trigger: bool
 
     def validate(self) -> None:
         if self.max_attempts < 1 or self.retry_delay_s < 0 or self.requests_in_flight < 1:
@@ -98,6 +102,11 @@ class OrchestratorNode(Node):
         self.summary: list[tuple[EpisodeSpec, str]] = []
         self._sensing = ThreadPoolExecutor(max_workers=len(MODALITIES), thread_name_prefix="sensing")
         self._aborting = threading.Event()  # set when one modality of the episode gave up
+        self._waiting_episode: str | None = None  # the episode that waits for orchestrator/start_episode
+        self._triggered = threading.Event()
+        if self.config.start_on_trigger:
+            self.create_service(Trigger, "orchestrator/start_episode", self._on_start_episode,
+                                callback_group=group)
 
     def _read_config(self) -> OrchestratorConfig:
         declared = {
@@ -110,6 +119,7 @@ class OrchestratorNode(Node):
             "requests_in_flight": 3,
             "wait_for_decision": True, "decision_timeout_s": 60.0,
             "wait_for_subscribers_s": 10.0, "recorder_node": "recorder", "fusion_node": "fusion",
+            "start_on_trigger": False,
         }
         for name, kind in declared.items():
             self.declare_parameter(name, kind)
@@ -129,6 +139,7 @@ class OrchestratorNode(Node):
             decision_timeout_s=value["decision_timeout_s"],
             wait_for_subscribers_s=value["wait_for_subscribers_s"],
             recorder_node=value["recorder_node"], fusion_node=value["fusion_node"],
+            start_on_trigger=value["start_on_trigger"],
         )
         config.validate()
         return config
@@ -150,11 +161,32 @@ class OrchestratorNode(Node):
                                  self.config.run_seed)
         self._wait_for_listeners()
         for number, spec in enumerate(episodes, start=1):
+            if self.config.start_on_trigger:
+                self._wait_for_trigger(spec, f"episode {number}/{len(episodes)}")
             self.get_logger().info(f"episode {number}/{len(episodes)}: {spec.episode_id}")
             self.summary.append((spec, self._run_episode(spec)))
         aborted = sum(1 for _, outcome in self.summary if outcome.startswith("aborted"))
         self.get_logger().info(f"run finished: {len(episodes) - aborted} episodes ended, {aborted} aborted")
         return 0
+
+    def _wait_for_trigger(self, spec: EpisodeSpec, which: str) -> None:
+        """Block until orchestrator/start_episode starts ``spec`` (raise on shutdown)."""
+        self._triggered.clear()
+        self._waiting_episode = spec.episode_id
+        self.get_logger().info(f"{which} ({spec.episode_id}) waits for orchestrator/start_episode")
+        while not self._triggered.wait(timeout=0.1):
+            if not self.context.ok():
+                raise ExternalShutdownException()
+
+    def _on_start_episode(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        waiting, self._waiting_episode = self._waiting_episode, None  # one executor thread: no race
+        if waiting is None:
+            response.success = False
+            response.message = "no episode is waiting to start (one is running, or the run is over)"
+        else:
+            response.success, response.message = True, f"starting {waiting}"
+            self._triggered.set()
+        return response
 
     def _wait_for_listeners(self) -> None:
         """Wait (bounded) until the recorder, the fusion node and the classifiers listen, matched.
