@@ -12,15 +12,22 @@ ROS, one call after another: the object library, the attention planner with a re
 capture, the renderer at the planned viewpoints, the tactile sensor and modal strike synthesis at
 the planned points. Modal analysis is in both, from the same on-disk cache, warmed by the first
 in-process run.
-Each round runs the in-process work, the graph, and the in-process work again (both in-process
-runs count); a round's ratio is the graph's median episode over the in-process median. Target
-(issue 7): the median round's ratio under 1.3 for each strategy, for the cell as shipped. For
-comparison the graph also runs with one request at a time (concurrent_sensing false), with
-lz4-compressed chunks, and without recording the raw sensor topics ("lean").
+The two sides take turns episode by episode: each round starts the graph with the orchestrator's
+``start_on_trigger``, starts each episode through ``orchestrator/start_episode``, and once it has
+ended (and the graph is idle) runs the same episode in this process. This machine's speed changes
+by a quarter within seconds, so a side that ran as a block of its own was measured in another
+phase than the other side (ratios from 1.0 to 1.6 from one run to the next). A round's ratio is
+the graph's median episode over the in-process median; each round starts a fresh graph and a
+fresh in-process cell (first-visit costs of an object on both sides), after one warm-up pass in
+this process. Target (issue 7): the median round's ratio under 1.3 for each strategy, for the
+cell as shipped. For comparison the graph also runs with one request at a time
+(concurrent_sensing false), with lz4-compressed chunks, and without recording the raw sensor
+topics ("lean").
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import statistics
 import sys
@@ -31,12 +38,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 from service_msgs.msg import ServiceEventInfo
+from std_srvs.srv import Trigger
 
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "tests" / "vamat_cell"))
-from cell_runs import END, START, collection_config, episode_settings, read_bag, run_cell  # noqa: E402
+from cell_runs import ABORT, END, EPISODE_TOPIC, START, CellRun, collection_config, episode_settings, read_bag  # noqa: E402
 
 from vamat_cell.core.episodes import EpisodeSpec, SampleCounts, plan_episodes  # noqa: E402
+from vamat_classify.latched_inputs import LATCHED_INPUT_QOS  # noqa: E402
+from vamat_msgs.msg import EpisodeEvent  # noqa: E402
 
 OBJECTS = [f"study63_{index:03d}" for index in range(6)]
 STRATEGIES = ["attention", "random"]
@@ -45,7 +55,10 @@ TOUCH_FORCE_N, STRIKE_FORCE_N = 10.0, 5.0  # config/orchestrator.yaml
 RUN_SEED = 0
 PROBE_LIMITS = {"max_force_n": 100.0, "tolerance_m": 0.001}  # config/tactile.yaml, config/impact_audio.yaml
 TARGET_RATIO = 1.3
-ROUNDS = 3  # the machine's speed drifts from minute to minute; the median round counts
+ROUNDS = 3  # a fresh graph each; the median round counts
+SETTLE_S = 0.2  # from a graph episode's END to the in-process one: the recorder writes its last messages
+START_TIMEOUT_S = 120.0  # for the graph to come up and take the first trigger
+EPISODE_TIMEOUT_S = 120.0
 PHASE_OF_SERVICE = {"scene/load_object": "load", "attention/plan": "plan", "camera/capture": "captures",
                     "tactile/probe": "touch", "impact_audio/probe": "strikes"}
 PHASES = ("load", "plan", "captures", "touch", "strikes")
@@ -176,53 +189,112 @@ VARIANTS = {
 }
 
 
-def run_in_process() -> dict[str, dict[str, float]]:
-    """Run the episodes in this process; return seconds per phase and in total, per episode."""
+def timed_episode(cell: InProcessCell, spec: EpisodeSpec) -> dict[str, float]:
+    """Run one episode in this process; return seconds per phase and in total."""
+    start = time.perf_counter()
+    row = cell.episode(spec)
+    row["total"] = time.perf_counter() - start
+    row["other"] = row["total"] - sum(row[phase] for phase in PHASES)
+    return row
+
+
+def warm_up() -> None:
+    """Run every episode once in this process: imports, first calls and disk caches, uncounted."""
     cell = InProcessCell()
     try:
-        local = {}
         for spec in plan_episodes(OBJECTS, STRATEGIES, COUNTS, RUN_SEED):
-            start = time.perf_counter()
-            local[spec.episode_id] = cell.episode(spec)
-            local[spec.episode_id]["total"] = time.perf_counter() - start
-            local[spec.episode_id]["other"] = local[spec.episode_id]["total"] - sum(
-                local[spec.episode_id][phase] for phase in PHASES)
+            cell.episode(spec)
     finally:
         cell.close()
-    return local
 
 
-def measure_round(variant: str, work_dir: Path) -> tuple[dict, dict, float]:
-    """Run in-process, the graph, in-process again; return both sides' episodes and the graph's wall time.
+def graph_cpu_s(run: CellRun) -> float:
+    """CPU seconds the graph's node processes (every thread) have used so far."""
+    total_ns = 0
+    for pid in (pids[-1] for pids in run.pids().values()):
+        for task in Path(f"/proc/{pid}/task").glob("*"):
+            with contextlib.suppress(OSError):
+                total_ns += int((task / "schedstat").read_text().split()[0])
+    return total_ns * 1e-9
 
-    Both in-process runs count, so the machine's drift during the graph run weighs on both sides alike.
+
+def ended(events: list[EpisodeEvent], episode_id: str) -> bool:
+    return any(event.episode_id == episode_id and event.event in (END, ABORT) for event in events)
+
+
+def start_graph_episode(client: object, spec: EpisodeSpec, run: CellRun) -> None:
+    """Trigger the orchestrator's next episode, which must be ``spec``; wait for the graph to come up."""
+    deadline = time.monotonic() + START_TIMEOUT_S
+    while time.monotonic() < deadline and run.process.poll() is None:
+        if client.wait_for_service(timeout_sec=1.0):
+            future = client.call_async(Trigger.Request())
+            while not future.done() and time.monotonic() < deadline:
+                time.sleep(0.002)
+            if future.done() and future.result().success:
+                assert future.result().message == f"starting {spec.episode_id}"
+                return
+        time.sleep(0.01)  # its previous episode is still finishing
+    run.kill()
+    pytest.fail(f"the graph did not start {spec.episode_id}:\n{run.output()}")
+
+
+def measure_round(variant: str, work_dir: Path, ros_client: object,
+                  domain_id: int) -> tuple[dict, dict, tuple[float, float]]:
+    """Run the graph's episodes and the same in this process in turn; return both sides' episodes.
+
+    Also returns the CPU seconds the graph used after its episodes' ENDs: while it settled, and
+    while the in-process episodes ran (which should be next to nothing).
     """
-    before = run_in_process()
     work_dir.mkdir()
-    config = collection_config(work_dir / "cell.yaml")
+    config = collection_config(work_dir / "cell.yaml", start_on_trigger=True)
     settings = episode_settings(OBJECTS, STRATEGIES, seed=RUN_SEED,
                                 counts={s: (c.n_views, c.n_points) for s, c in COUNTS.items()})
     settings += [flag for name, value in VARIANTS[variant].items()
                  for flag in ("--set", f"{name}={json.dumps(value)}")]
-    started = time.perf_counter()
-    run_cell(work_dir, ["--config", str(config), "--run-id", "bench", *settings], 900.0)
-    wall_s = time.perf_counter() - started
+    events: list[EpisodeEvent] = []  # this round's graph only (the episode ids repeat from round to round)
+    subscription = ros_client.node.create_subscription(EpisodeEvent, EPISODE_TOPIC, events.append,
+                                                       LATCHED_INPUT_QOS)
+    client = ros_client.node.create_client(Trigger, "/orchestrator/start_episode")
+    cell = InProcessCell()
+    run = CellRun(work_dir, ["--config", str(config), "--run-id", "bench", "--domain-id", str(domain_id),
+                             *settings])
+    in_process = {}
+    settling_s = idle_s = 0.0
+    try:
+        for spec in plan_episodes(OBJECTS, STRATEGIES, COUNTS, RUN_SEED):
+            start_graph_episode(client, spec, run)
+            ros_client.wait_for(lambda episode=spec.episode_id: ended(events, episode), EPISODE_TIMEOUT_S,
+                                f"the end of {spec.episode_id}")
+            ended_cpu_s = graph_cpu_s(run)
+            time.sleep(SETTLE_S)
+            settled_cpu_s = graph_cpu_s(run)
+            in_process[spec.episode_id] = timed_episode(cell, spec)
+            settling_s += settled_cpu_s - ended_cpu_s
+            idle_s += graph_cpu_s(run) - settled_cpu_s
+        assert run.finish(120.0) == 0, run.output()
+    finally:
+        run.kill()
+        cell.close()
+        ros_client.node.destroy_client(client)
+        ros_client.node.destroy_subscription(subscription)
     graph = graph_breakdown(work_dir / "bags" / "bench")
-    assert sorted(graph) == sorted(before)
-    in_process = {**before, **{f"{key}#after": row for key, row in run_in_process().items()}}
-    return graph, in_process, wall_s
+    assert sorted(graph) == sorted(in_process)
+    return graph, in_process, (settling_s, idle_s)
 
 
 @pytest.mark.benchmark
 @pytest.mark.timeout(1800)
 @pytest.mark.parametrize("variant", list(VARIANTS))
-def test_episode_time_through_the_graph_against_one_process(variant: str, tmp_path: Path) -> None:
+def test_episode_time_through_the_graph_against_one_process(variant: str, tmp_path: Path, ros_client,
+                                                           ros_domain: int) -> None:
     header = f"{'median episode, s':<22}" + "".join(f"{p:>9}" for p in COLUMNS)
     lines = [f"\nepisode benchmark, {variant} cell: {len(OBJECTS)} objects x {STRATEGIES}, "
              f"counts {COUNTS}, {ROUNDS} rounds"]
     ratios: dict[str, list[float]] = {strategy: [] for strategy in STRATEGIES}
+    warm_up()
     for index in range(1, ROUNDS + 1):
-        graph, in_process, wall_s = measure_round(variant, tmp_path / f"round{index}")
+        graph, in_process, (settling_s, idle_s) = measure_round(variant, tmp_path / f"round{index}",
+                                                                ros_client, ros_domain)
         lines += [f"round {index}:", header]
         for strategy in STRATEGIES:
             through_graph, local = summary(graph, strategy), summary(in_process, strategy)
@@ -231,9 +303,10 @@ def test_episode_time_through_the_graph_against_one_process(variant: str, tmp_pa
                       format_row(f"{strategy} in-process", local),
                       f"{strategy}: graph / in-process = {ratios[strategy][-1]:.2f}"]
         total_ratio = (sum(row["total"] for row in graph.values())
-                       / (sum(row["total"] for row in in_process.values()) / 2))
-        lines.append(f"all episodes: graph / in-process = {total_ratio:.2f}; whole graph run "
-                     f"{wall_s:.1f} s wall (start-up and shutdown included)")
+                       / sum(row["total"] for row in in_process.values()))
+        lines.append(f"all episodes: graph / in-process = {total_ratio:.2f}; the graph's CPU after its "
+                     f"episodes' ends: {settling_s:.3f} s settling ({SETTLE_S} s each), {idle_s:.3f} s while "
+                     "the in-process episodes ran")
     medians = {strategy: statistics.median(values) for strategy, values in ratios.items()}
     lines += [f"{strategy}: median over rounds graph / in-process = {medians[strategy]:.2f} "
               f"(rounds {', '.join(f'{r:.2f}' for r in ratios[strategy])}; target < {TARGET_RATIO})"
