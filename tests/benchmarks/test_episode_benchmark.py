@@ -59,6 +59,7 @@ ROUNDS = 3  # a fresh graph each; the median round counts
 SETTLE_S = 0.2  # from a graph episode's END to the in-process one: the recorder writes its last messages
 START_TIMEOUT_S = 120.0  # for the graph to come up and take the first trigger
 EPISODE_TIMEOUT_S = 120.0
+TRIGGER_ANSWER_S = 2.0  # then the call is made again (the orchestrator refuses it if its episode started)
 PHASE_OF_SERVICE = {"scene/load_object": "load", "attention/plan": "plan", "camera/capture": "captures",
                     "tactile/probe": "touch", "impact_audio/probe": "strikes"}
 PHASES = ("load", "plan", "captures", "touch", "strikes")
@@ -208,31 +209,49 @@ def warm_up() -> None:
         cell.close()
 
 
-def graph_cpu_s(run: CellRun) -> float:
-    """CPU seconds the graph's node processes (every thread) have used so far."""
-    total_ns = 0
-    for pid in (pids[-1] for pids in run.pids().values()):
-        for task in Path(f"/proc/{pid}/task").glob("*"):
-            with contextlib.suppress(OSError):
-                total_ns += int((task / "schedstat").read_text().split()[0])
-    return total_ns * 1e-9
+class GraphCpu:
+    """CPU seconds the graph's node processes have used so far, thread by thread.
+
+    A thread that has exited counts with what it had used when last seen, so the total never falls.
+    """
+
+    def __init__(self, run: CellRun) -> None:
+        self._run = run
+        self._seen_ns: dict[tuple[int, str], int] = {}
+
+    def seconds(self) -> float:
+        for pid in (pids[-1] for pids in self._run.pids().values()):
+            for task in Path(f"/proc/{pid}/task").glob("*"):
+                with contextlib.suppress(OSError, ValueError):
+                    self._seen_ns[(pid, task.name)] = int((task / "schedstat").read_text().split()[0])
+        return sum(self._seen_ns.values()) * 1e-9
 
 
-def ended(events: list[EpisodeEvent], episode_id: str) -> bool:
-    return any(event.episode_id == episode_id and event.event in (END, ABORT) for event in events)
+def has_event(events: list[EpisodeEvent], episode_id: str, kinds: tuple[int, ...]) -> bool:
+    return any(event.episode_id == episode_id and event.event in kinds for event in events)
 
 
-def start_graph_episode(client: object, spec: EpisodeSpec, run: CellRun) -> None:
-    """Trigger the orchestrator's next episode, which must be ``spec``; wait for the graph to come up."""
+def start_graph_episode(client: object, spec: EpisodeSpec, run: CellRun, events: list[EpisodeEvent]) -> None:
+    """Trigger the orchestrator's next episode, which must be ``spec``; wait for the graph to come up.
+
+    Its START counts as well as the answer: an answer sent before the server has matched our
+    reader is lost (rmw_fastrtps: "failed to send response (timeout)"), typically the first one.
+    """
     deadline = time.monotonic() + START_TIMEOUT_S
     while time.monotonic() < deadline and run.process.poll() is None:
         if client.wait_for_service(timeout_sec=1.0):
             future = client.call_async(Trigger.Request())
-            while not future.done() and time.monotonic() < deadline:
+            answer_by = time.monotonic() + TRIGGER_ANSWER_S
+            while not future.done() and time.monotonic() < answer_by:
+                if has_event(events, spec.episode_id, (START,)):
+                    client.remove_pending_request(future)
+                    return
                 time.sleep(0.002)
             if future.done() and future.result().success:
                 assert future.result().message == f"starting {spec.episode_id}"
                 return
+            if not future.done():
+                client.remove_pending_request(future)
         time.sleep(0.01)  # its previous episode is still finishing
     run.kill()
     pytest.fail(f"the graph did not start {spec.episode_id}:\n{run.output()}")
@@ -259,18 +278,19 @@ def measure_round(variant: str, work_dir: Path, ros_client: object,
     run = CellRun(work_dir, ["--config", str(config), "--run-id", "bench", "--domain-id", str(domain_id),
                              *settings])
     in_process = {}
+    graph_cpu = GraphCpu(run)
     settling_s = idle_s = 0.0
     try:
         for spec in plan_episodes(OBJECTS, STRATEGIES, COUNTS, RUN_SEED):
-            start_graph_episode(client, spec, run)
-            ros_client.wait_for(lambda episode=spec.episode_id: ended(events, episode), EPISODE_TIMEOUT_S,
-                                f"the end of {spec.episode_id}")
-            ended_cpu_s = graph_cpu_s(run)
+            start_graph_episode(client, spec, run, events)
+            ros_client.wait_for(lambda episode=spec.episode_id: has_event(events, episode, (END, ABORT)),
+                                EPISODE_TIMEOUT_S, f"the end of {spec.episode_id}")
+            ended_cpu_s = graph_cpu.seconds()
             time.sleep(SETTLE_S)
-            settled_cpu_s = graph_cpu_s(run)
+            settled_cpu_s = graph_cpu.seconds()
             in_process[spec.episode_id] = timed_episode(cell, spec)
             settling_s += settled_cpu_s - ended_cpu_s
-            idle_s += graph_cpu_s(run) - settled_cpu_s
+            idle_s += graph_cpu.seconds() - settled_cpu_s
         assert run.finish(120.0) == 0, run.output()
     finally:
         run.kill()

@@ -18,10 +18,20 @@ from vamat_msgs.msg import EpisodeEvent
 
 OBJECTS = ["study63_000", "study63_001"]
 ORCHESTRATOR = {"object_ids": OBJECTS, "strategies": ["random"], "recorder_node": "", "fusion_node": "",
-                "wait_for_decision": False, "wait_for_subscribers_s": 1.0, "service_timeout_s": 2.0,
+                "wait_for_decision": False, "wait_for_subscribers_s": 1.0, "service_timeout_s": 5.0,
                 "max_attempts": 1, "start_on_trigger": True}
 SERVICE = "/orchestrator/start_episode"
 QUIET_S = 1.5  # how long an untriggered episode is watched for not starting
+
+
+def call(client: object, timeout_s: float = 10.0) -> Trigger.Response:
+    future = client.call_async(Trigger.Request())
+    deadline = time.monotonic() + timeout_s
+    while not future.done():
+        if time.monotonic() > deadline:
+            pytest.fail(f"{SERVICE} did not answer within {timeout_s} s")
+        time.sleep(0.01)
+    return future.result()
 
 
 def started(events: list[EpisodeEvent]) -> list[str]:
@@ -39,11 +49,13 @@ def test_each_episode_starts_when_triggered_and_only_then(start_node, ros_client
     events = ros_client.subscribe(EpisodeEvent, "/cell/episode", LATCHED_INPUT_QOS)
     orchestrator = start_node("vamat_cell", "orchestrator", params=ORCHESTRATOR)
     orchestrator.wait_for_log("episode 1/2 (study63_000:random) waits", 60.0)
-    time.sleep(QUIET_S)
+    client = ros_client.node.create_client(Trigger, SERVICE)
+    assert client.wait_for_service(timeout_sec=30.0)
+    time.sleep(QUIET_S)  # also lets the server match our reader: an answer sent before that is lost
     assert started(events) == []
 
-    first = ros_client.call(Trigger, SERVICE, Trigger.Request())
-    again = ros_client.call(Trigger, SERVICE, Trigger.Request())  # the plan waits 2 s for attention
+    first = call(client)
+    again = call(client)  # the plan waits 5 s for attention
     assert first.success and first.message == "starting study63_000:random"
     assert not again.success and "no episode is waiting" in again.message
     ros_client.wait_for(lambda: finished(events) == OBJECTS[:1], 30.0, "the first episode's end")
@@ -51,7 +63,7 @@ def test_each_episode_starts_when_triggered_and_only_then(start_node, ros_client
     orchestrator.wait_for_log("episode 2/2 (study63_001:random) waits", 30.0)
     time.sleep(QUIET_S)
     assert started(events) == OBJECTS[:1]
-    assert ros_client.call(Trigger, SERVICE, Trigger.Request()).success
+    assert call(client).success
     ros_client.wait_for(lambda: finished(events) == OBJECTS, 30.0, "the second episode's end")
     assert started(events) == OBJECTS
     assert orchestrator.process.wait(timeout=30) == 0  # the run is over: it exits by itself
