@@ -146,15 +146,18 @@ class RosClient:
         try:
             if not client.wait_for_service(timeout_sec=timeout_s):
                 pytest.fail(f"service {name} did not appear within {timeout_s} s")
-            future = client.call_async(request)
-            deadline = time.monotonic() + timeout_s
-            while not future.done():
-                if time.monotonic() > deadline:
-                    pytest.fail(f"service {name} did not answer within {timeout_s} s")
-                time.sleep(0.01)
-            return future.result()
+            return self.answer(client.call_async(request), name, timeout_s)
         finally:
             self.node.destroy_client(client)
+
+    def answer(self, future: Any, name: str, timeout_s: float = 30.0) -> Any:
+        """Wait for a service call's future; fail the test on time-out."""
+        deadline = time.monotonic() + timeout_s
+        while not future.done():
+            if time.monotonic() > deadline:
+                pytest.fail(f"service {name} did not answer within {timeout_s} s")
+            time.sleep(0.01)
+        return future.result()
 
     def subscribe(self, msg_type: Any, topic: str, qos: Any = 10) -> list[Any]:
         """Collect every message of a topic into the returned list."""

@@ -24,16 +24,6 @@ SERVICE = "/orchestrator/start_episode"
 QUIET_S = 1.5  # how long an untriggered episode is watched for not starting
 
 
-def call(client: object, timeout_s: float = 10.0) -> Trigger.Response:
-    future = client.call_async(Trigger.Request())
-    deadline = time.monotonic() + timeout_s
-    while not future.done():
-        if time.monotonic() > deadline:
-            pytest.fail(f"{SERVICE} did not answer within {timeout_s} s")
-        time.sleep(0.01)
-    return future.result()
-
-
 def started(events: list[EpisodeEvent]) -> list[str]:
     return [event.object_id for event in events if event.event == EpisodeEvent.START]
 
@@ -54,8 +44,8 @@ def test_each_episode_starts_when_triggered_and_only_then(start_node, ros_client
     time.sleep(QUIET_S)  # also lets the server match our reader: an answer sent before that is lost
     assert started(events) == []
 
-    first = call(client)
-    again = call(client)  # the plan waits 5 s for attention
+    first = ros_client.answer(client.call_async(Trigger.Request()), SERVICE)
+    again = ros_client.answer(client.call_async(Trigger.Request()), SERVICE)  # its plan waits 5 s
     assert first.success and first.message == "starting study63_000:random"
     assert not again.success and "no episode is waiting" in again.message
     ros_client.wait_for(lambda: finished(events) == OBJECTS[:1], 30.0, "the first episode's end")
@@ -63,7 +53,7 @@ def test_each_episode_starts_when_triggered_and_only_then(start_node, ros_client
     orchestrator.wait_for_log("episode 2/2 (study63_001:random) waits", 30.0)
     time.sleep(QUIET_S)
     assert started(events) == OBJECTS[:1]
-    assert call(client).success
+    assert ros_client.answer(client.call_async(Trigger.Request()), SERVICE).success
     ros_client.wait_for(lambda: finished(events) == OBJECTS, 30.0, "the second episode's end")
     assert started(events) == OBJECTS
     assert orchestrator.process.wait(timeout=30) == 0  # the run is over: it exits by itself
