@@ -48,7 +48,7 @@ def test_models_are_keyed_by_objects_and_training_settings() -> None:
 
 
 def test_episode_settings_are_yaml_the_launcher_accepts() -> None:
-    settings = main_job.episode_settings(JobConfig(seed=4), ["study63_001", "study63_002"])
+    settings = main_job.job_episode_settings(JobConfig(seed=4), ["study63_001", "study63_002"])
     values = dict(setting.split("=", 1) for setting in settings)
     assert json.loads(values["orchestrator.object_ids"]) == ["study63_001", "study63_002"]
     assert values["orchestrator.run_seed"] == "4"

@@ -22,12 +22,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from vamat_cell import launcher
+from vamat_cell.collection import collect, episode_settings, object_materials
 from vamat_cell.core.run_report import EpisodeResult, episode_results, format_table
 
 logger = logging.getLogger("vamat_cell.main_job")
 
-#: The nodes of the default cell that collect training data (no classifiers, no fusion).
-COLLECTION_NODES = ("recorder", "scene", "camera", "tactile", "impact_audio", "attention", "orchestrator")
 REPLAY_CONFIG = "cell_replay.yaml"  # installed beside the default cell.yaml
 MODEL_FILES = {
     "vision": "vision/checkpoint.pt",
@@ -78,18 +77,8 @@ class JobResult:
 def split_objects(config: JobConfig) -> tuple[list[str], list[str]]:
     """Return (training, held-out) object ids, stratified by material and seeded."""
     from vamat_classify.core.dataset import split_by_object
-    from vamat_sensors.core.object_library import load_object_set
 
-    materials = {object_id: item.material for object_id, item in load_object_set(config.object_set).items()}
-    if config.objects_per_material > 0:
-        kept: dict[str, int] = {}
-        subset = {}
-        for object_id in sorted(materials):
-            material = materials[object_id]
-            if kept.get(material, 0) < config.objects_per_material:
-                kept[material] = kept.get(material, 0) + 1
-                subset[object_id] = material
-        materials = subset
+    materials = object_materials(config.object_set, config.objects_per_material)
     split = split_by_object(materials, n_splits=config.held_out_fraction_folds, fold=0, seed=config.seed)
     held_out = sorted(split.test_objects)
     return sorted(set(materials) - set(held_out)), held_out
@@ -115,26 +104,15 @@ def collect_and_train(
     """Record training episodes on the training objects, then train every model from the bag."""
     from vamat_classify.training_run import TrainingOptions, train_models
 
-    options = dataclasses.replace(
-        base,
-        only=COLLECTION_NODES,
-        run_id=f"{base.run_id}-collect" if base.run_id else None,
-        settings=(
-            *episode_settings(config, train_objects),
-            "orchestrator.wait_for_decision=false",
-            *base.settings,
-        ),
-    )
-    plan = launcher.prepare(options)
-    logger.info("collecting training episodes on %d objects into %s", len(train_objects), plan.bag_path)
-    code = launcher.launch(dataclasses.replace(options, run_id=plan.run_id))
+    logger.info("collecting training episodes on %d objects", len(train_objects))
+    code, bag = collect(base, job_episode_settings(config, train_objects),
+                        f"{base.run_id}-collect" if base.run_id else None)
     if code != launcher.EXIT_OK:
-        logger.error("the collection run failed (exit %d); logs: %s", code, plan.run_path / "logs")
         return code
     logger.info("training the classifiers and the fusion MLP into %s", models)
     train_models(
         TrainingOptions(
-            bags=(plan.bag_path,),
+            bags=(bag,),
             seed=config.seed,
             epochs=config.epochs,
             fusion=True,
@@ -152,7 +130,7 @@ def evaluate(config: JobConfig, base: launcher.LaunchOptions, held_out: list[str
     from vamat_cell.report import write_report
 
     options = dataclasses.replace(
-        base, settings=(*episode_settings(config, held_out), *model_settings(models), *base.settings)
+        base, settings=(*job_episode_settings(config, held_out), *model_settings(models), *base.settings)
     )
     plan = launcher.prepare(options)
     logger.info("evaluating on %d held-out objects into %s", len(held_out), plan.bag_path)
@@ -165,17 +143,9 @@ def evaluate(config: JobConfig, base: launcher.LaunchOptions, held_out: list[str
     return JobResult(code, results, plan.bag_path, report)
 
 
-def episode_settings(config: JobConfig, objects: list[str]) -> tuple[str, ...]:
+def job_episode_settings(config: JobConfig, objects: list[str]) -> tuple[str, ...]:
     """Return the --set overrides that make the cell explore ``objects`` with the job's seed."""
-    return (
-        f"scene.object_set={config.object_set}",
-        f"camera.object_set={config.object_set}",
-        f"tactile.object_set={config.object_set}",
-        f"impact_audio.object_set={config.object_set}",
-        f"orchestrator.object_ids={json.dumps(objects)}",
-        f"orchestrator.strategies={json.dumps(list(config.strategies))}",
-        f"orchestrator.run_seed={config.seed}",
-    )
+    return episode_settings(config.object_set, objects, config.strategies, config.seed)
 
 
 def model_settings(models: Path) -> tuple[str, ...]:
