@@ -33,17 +33,17 @@ class TrainedClassifier:
     history: list[EpochStats]
 
 
-def train_classifier(data: ModalityDataset, split: ObjectSplit, config: TrainConfig,
-                     preprocess: PreprocessConfig, *, imagenet_weights: Path | None = None,
-                     strategy: str | None = None, device: str = "cpu",
-                     on_epoch: Callable[[EpochStats], None] | None = None) -> TrainedClassifier:
-    """Train on the split's training objects, stop on its validation objects, test on its test objects."""
-    if data.modality != config.modality or preprocess.modality != config.modality:
-        raise DatasetError("data, training config and preprocessing name different modalities")
-    data = data.select(strategy=strategy)
-    parts = {name: data.select(objects=objects) for name, objects in
-             (("train", split.train_objects), ("val", split.val_objects), ("test", split.test_objects))}
-    LOGGER.info("%s: %s samples", config.modality, {k: len(v) for k, v in parts.items()})
+def train_network(parts: Mapping[str, ModalityDataset], config: TrainConfig, preprocess: PreprocessConfig, *,
+                  imagenet_weights: Path | None = None, device: str = "cpu",
+                  on_epoch: Callable[[EpochStats], None] | None = None) -> tuple[MaterialNet, dict]:
+    """Train a new network on ``parts["train"]``, stop on ``parts["val"]``, test on ``parts["test"]``.
+
+    Returns the model (best validation weights) and its metrics (times, history, sample counts,
+    test loss and accuracy when there are test samples).
+    """
+    if preprocess.modality != config.modality:
+        raise DatasetError("training config and preprocessing name different modalities")
+    LOGGER.debug("%s: %s samples", config.modality, {k: len(v) for k, v in parts.items()})
     torch.manual_seed(config.seed)  # the initial weights are part of the run
     model = MaterialNet(config.backbone, len(MATERIALS), preprocess.in_channels, imagenet_weights)
     train = PreparedDataset(parts["train"], Preprocessor(preprocess, augment=config.augment))
@@ -58,6 +58,21 @@ def train_classifier(data: ModalityDataset, split: ObjectSplit, config: TrainCon
         loss, accuracy = evaluate(model, torch.nn.CrossEntropyLoss(),
                                   DataLoader(test, batch_size=config.batch_size), device)
         metrics.update(test_loss=loss, test_accuracy=accuracy, test_time_s=time.perf_counter() - started)
+    return model, metrics
+
+
+def train_classifier(data: ModalityDataset, split: ObjectSplit, config: TrainConfig,
+                     preprocess: PreprocessConfig, *, imagenet_weights: Path | None = None,
+                     strategy: str | None = None, device: str = "cpu",
+                     on_epoch: Callable[[EpochStats], None] | None = None) -> TrainedClassifier:
+    """Train on the split's training objects, stop on its validation objects, test on its test objects."""
+    if data.modality != config.modality:
+        raise DatasetError("data and training config name different modalities")
+    data = data.select(strategy=strategy)
+    parts = {name: data.select(objects=objects) for name, objects in
+             (("train", split.train_objects), ("val", split.val_objects), ("test", split.test_objects))}
+    model, metrics = train_network(parts, config, preprocess, imagenet_weights=imagenet_weights,
+                                   device=device, on_epoch=on_epoch)
     model_id = f"{config.backbone}-{config.modality}-{strategy or 'all'}-s{config.seed}-f{split.fold}"
     payload = {
         "labels": list(MATERIALS), "modality": config.modality, "backbone": config.backbone,
@@ -68,7 +83,7 @@ def train_classifier(data: ModalityDataset, split: ObjectSplit, config: TrainCon
         "split": split.as_dict(), "metrics": metrics,
         "model_state": {k: v.detach().cpu().clone() for k, v in model.state_dict().items()},
     }
-    return TrainedClassifier(payload, result.history)
+    return TrainedClassifier(payload, [EpochStats(**h) for h in metrics["history"]])
 
 
 def embedding_set(classifier: MaterialClassifier,

@@ -44,9 +44,8 @@ def plot_learning_curves(history: Sequence[dict], title: str, path: Path) -> Pat
     return path
 
 
-def plot_confusion_matrix(matrix: np.ndarray, labels: Sequence[str], title: str, path: Path) -> Path:
-    """Plot a confusion matrix with counts in the cells (rows true, columns predicted)."""
-    figure, axis = plt.subplots(figsize=(6, 5))
+def draw_confusion(axis: plt.Axes, matrix: np.ndarray, labels: Sequence[str], title: str) -> plt.Axes:
+    """Draw a confusion matrix with counts in the cells (rows true, columns predicted)."""
     image = axis.imshow(matrix, cmap="Blues")
     axis.set_xticks(range(len(labels)), labels, rotation=45, ha="right")
     axis.set_yticks(range(len(labels)), labels)
@@ -56,8 +55,77 @@ def plot_confusion_matrix(matrix: np.ndarray, labels: Sequence[str], title: str,
     for (i, j), count in np.ndenumerate(matrix):
         axis.text(j, i, str(count), ha="center", va="center",
                   color="white" if count > matrix.max() / 2 else "black")
-    figure.colorbar(image, ax=axis)
+    return image
+
+
+def plot_confusion_matrix(matrix: np.ndarray, labels: Sequence[str], title: str, path: Path) -> Path:
+    """Plot one confusion matrix with its colour bar."""
+    figure, axis = plt.subplots(figsize=(6, 5))
+    figure.colorbar(draw_confusion(axis, matrix, labels, title), ax=axis)
     figure.tight_layout()
     figure.savefig(path, dpi=100)
+    plt.close(figure)
+    return path
+
+
+def plot_confusion_grid(panels: Sequence[Sequence[tuple[str, np.ndarray]]], labels: Sequence[str], title: str,
+                        path: Path) -> Path:
+    """Plot rows of (title, confusion matrix) panels in one figure."""
+    rows, columns = len(panels), max(len(row) for row in panels)
+    figure, axes = plt.subplots(rows, columns, figsize=(3.6 * columns, 3.4 * rows), squeeze=False)
+    for axis_row, row in zip(axes, panels, strict=True):
+        for axis, (name, matrix) in zip(axis_row, row, strict=False):
+            draw_confusion(axis, matrix, labels, name)
+    figure.suptitle(title)
+    figure.tight_layout()
+    figure.savefig(path, dpi=70)
+    plt.close(figure)
+    return path
+
+
+def plot_fold_curves(panels: Sequence[Sequence[tuple[str, Sequence[Sequence[dict]]]]], title: str,
+                     path: Path) -> Path:
+    """Plot training and validation accuracy per epoch, one thin line per fold, in rows of panels."""
+    rows, columns = len(panels), max(len(row) for row in panels)
+    figure, axes = plt.subplots(rows, columns, figsize=(3.6 * columns, 2.8 * rows), squeeze=False)
+    for axis_row, row in zip(axes, panels, strict=True):
+        for axis, (name, histories) in zip(axis_row, row, strict=False):
+            for fold, history in enumerate(histories):
+                epochs = [h["epoch"] for h in history]
+                axis.plot(epochs, [h["train_accuracy"] for h in history], color="tab:blue", alpha=0.6,
+                          label="training" if fold == 0 else None)
+                if any(np.isfinite(h.get("val_accuracy", np.nan)) for h in history):
+                    axis.plot(epochs, [h["val_accuracy"] for h in history], color="tab:orange", alpha=0.6,
+                              label="validation" if fold == 0 else None)
+            axis.set_title(name)
+            axis.set_ylim(0.0, 1.0)
+            axis.set_xlabel("epoch")
+            axis.xaxis.set_major_locator(MaxNLocator(integer=True))
+            axis.grid(alpha=0.3)
+            if histories:
+                axis.legend(fontsize=7)
+    figure.suptitle(title)
+    figure.tight_layout()
+    figure.savefig(path, dpi=70)
+    plt.close(figure)
+    return path
+
+
+def plot_intervals(rows: Sequence[tuple[str, float, float, float]], title: str, xlabel: str,
+                   path: Path) -> Path:
+    """Plot (name, mean, low, high) rows as points with interval bars, with a line at zero."""
+    figure, axis = plt.subplots(figsize=(7, 0.35 * len(rows) + 1.2))
+    positions = np.arange(len(rows))[::-1]
+    for y, (_, mean, low, high) in zip(positions, rows, strict=True):
+        if np.isfinite(low) and np.isfinite(high):
+            axis.plot([low, high], [y, y], color="tab:blue")
+        axis.plot([mean], [y], "o", color="tab:blue")
+    axis.axvline(0.0, color="black", linewidth=0.8)
+    axis.set_yticks(positions, [row[0] for row in rows], fontsize=8)
+    axis.set_xlabel(xlabel)
+    axis.set_title(title)
+    axis.grid(axis="x", alpha=0.3)
+    figure.tight_layout()
+    figure.savefig(path, dpi=80)
     plt.close(figure)
     return path

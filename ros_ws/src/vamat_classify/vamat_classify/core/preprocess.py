@@ -18,8 +18,11 @@ from vamat_classify.core.dataset import MODALITIES, DatasetError
 
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
-#: Input sizes: the seed's (256 -> centre crop 224) and a smaller one for CPU runs (same ratio).
-INPUT_SIZES: dict[str, tuple[int, int]] = {"224": (256, 224), "cpu": (128, 112)}
+#: Input sizes (resize, centre crop, mel bands): the seed's, a smaller one for CPU runs (same ratio)
+#: and a smallest one for smoke runs of the whole pipeline.
+INPUT_SIZES: dict[str, tuple[int, int, int]] = {
+    "224": (256, 224, 128), "cpu": (128, 112, 64), "64": (72, 64, 32),
+}
 
 
 @dataclass(frozen=True)
@@ -66,11 +69,10 @@ class PreprocessConfig:
 
     @classmethod
     def for_size(cls, modality: str, input_size: str) -> PreprocessConfig:
-        """Return the defaults of a modality at input size ``"224"`` or ``"cpu"``."""
+        """Return the defaults of a modality at one of the ``INPUT_SIZES``."""
         if input_size not in INPUT_SIZES:
             raise DatasetError(f"unknown input size {input_size!r}; known: {list(INPUT_SIZES)}")
-        resize, crop = INPUT_SIZES[input_size]
-        mels = 128 if input_size == "224" else 64
+        resize, crop, mels = INPUT_SIZES[input_size]
         return cls(modality, resize_px=resize, crop_px=crop, n_mels=mels).validate()
 
 

@@ -1,0 +1,235 @@
+"""Aggregate a study's fold results: accuracies with intervals, voting, confusions, paired differences.
+
+Every accuracy is a mean over folds with a 95 % Student-t interval over the folds, and the
+pooled accuracy of single samples also has a percentile bootstrap interval over the test
+objects. Attention against random is paired: per fold (by object, both strategies test the
+same objects in the same fold) and per object (its accuracy under each strategy), each with
+an interval and a sign-flip permutation test. ``summary_rows`` flattens it all into the rows of
+``summary.csv``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from vamat_classify.core.evaluation import confusion_matrix
+from vamat_classify.core.statistics import (
+    Interval,
+    PermutationTest,
+    bootstrap_accuracy,
+    bootstrap_mean,
+    paired_permutation_test,
+    t_interval,
+)
+from vamat_classify.core.voting import voting_accuracy
+from vamat_classify.study_run import FUSION, MODALITIES, FoldStore, StudySettings, TaskKey, stable_digest
+
+VOTES = (1, 3, 5)
+VOTING_COMBINATIONS = 10  # random combinations of n samples drawn per test sample (n > 1)
+BOOTSTRAP_RESAMPLES = 2000
+SUMMARY_COLUMNS = (
+    "protocol",
+    "strategy",
+    "modality",
+    "model",
+    "init",
+    "voted",
+    "mean",
+    "ci_low",
+    "ci_high",
+    "folds",
+    "bootstrap_low",
+    "bootstrap_high",
+    "p_value",
+)
+
+
+def seeded(settings: StudySettings, *parts: object) -> np.random.Generator:
+    return np.random.default_rng(int(stable_digest(settings.seed, *parts)[:8], 16))
+
+
+@dataclass
+class Result:
+    """One model of one modality under one protocol and strategy, over all folds."""
+
+    protocol: str
+    strategy: str
+    modality: str  # vision, touch, audio or fusion
+    model: str  # backbone or "baseline"
+    init: str
+    fold_accuracy: dict[int, list[float]]  # voted n -> accuracy per fold
+    per_object: dict[str, tuple[int, int]]  # object -> (correct, predicted) of single samples
+    confusion: np.ndarray  # single samples, summed over folds
+    train_time_s: list[float]
+    test_time_s: list[float]
+    train_samples: list[int]
+    test_samples: int
+    histories: list[list[dict]] = field(default_factory=list)
+    intervals: dict[int, Interval] = field(default_factory=dict)
+    bootstrap: Interval | None = None
+
+    def accuracy(self, voted: int = 1) -> Interval:
+        return self.intervals[voted]
+
+
+@dataclass(frozen=True)
+class Difference:
+    """Attention minus random for one protocol, modality and model (single samples)."""
+
+    protocol: str
+    modality: str
+    model: str
+    init: str
+    over_folds: Interval
+    over_objects: Interval  # bootstrap over objects of the per-object differences
+    folds_test: PermutationTest
+    objects_test: PermutationTest
+
+
+def collect_results(store: FoldStore, settings: StudySettings, n_classes: int) -> list[Result]:
+    """Read every fold result of the study and aggregate it per protocol, strategy, modality and model."""
+    results = []
+    for protocol in settings.protocols:
+        for strategy in settings.strategies:
+            for model in (*settings.backbones, "baseline"):
+                for modality in (*MODALITIES, FUSION):
+                    results.append(aggregate(store, settings, protocol, strategy, modality, model, n_classes))
+    return results
+
+
+def aggregate(
+    store: FoldStore,
+    settings: StudySettings,
+    protocol: str,
+    strategy: str,
+    modality: str,
+    model: str,
+    n_classes: int,
+) -> Result:
+    folds: dict[int, list[float]] = {n: [] for n in VOTES}
+    per_object: dict[str, list[int]] = {}
+    confusion = np.zeros((n_classes, n_classes), np.int64)
+    result = Result(protocol, strategy, modality, model, "", folds, {}, confusion, [], [], [], 0)
+    for fold in range(settings.folds):
+        key = TaskKey(protocol, strategy, fold, modality, model)
+        arrays, info = store.load(key)
+        probabilities, labels = arrays["test_probabilities"], arrays["test_labels"]
+        objects = info["test"]["objects"]
+        for n in VOTES:
+            vote = voting_accuracy(
+                probabilities, labels, objects, n, seeded(settings, "vote", key.name, n), VOTING_COMBINATIONS
+            )
+            folds[n].append(vote.accuracy)
+        predicted = probabilities.argmax(1) if len(probabilities) else np.zeros(0, np.int64)
+        for object_id, hit in zip(objects, predicted == labels, strict=True):
+            counts = per_object.setdefault(object_id, [0, 0])
+            counts[0] += int(hit)
+            counts[1] += 1
+        confusion += confusion_matrix(labels, predicted, n_classes)
+        result.init = info["init"]
+        result.train_time_s.append(info["train_time_s"])
+        result.test_time_s.append(info["test_time_s"])
+        result.train_samples.append(len(info["train"]["objects"]) if "train" in info else info["train_sets"])
+        result.test_samples += len(labels)
+        if info.get("history"):
+            result.histories.append(info["history"])
+    result.per_object = {o: (c[0], c[1]) for o, c in sorted(per_object.items())}
+    result.intervals = {n: t_interval(values, limits=(0.0, 1.0)) for n, values in folds.items()}
+    result.bootstrap = bootstrap_accuracy(
+        result.per_object,
+        seeded(settings, "bootstrap", protocol, strategy, modality, model),
+        BOOTSTRAP_RESAMPLES,
+    )
+    return result
+
+
+def find(results: Sequence[Result], protocol: str, strategy: str, modality: str, model: str) -> Result | None:
+    return next(
+        (
+            r
+            for r in results
+            if (r.protocol, r.strategy, r.modality, r.model) == (protocol, strategy, modality, model)
+        ),
+        None,
+    )
+
+
+def paired_differences(results: Sequence[Result], settings: StudySettings) -> list[Difference]:
+    """Return attention minus random for every protocol, modality and model both strategies have."""
+    out = []
+    for protocol in settings.protocols:
+        for model in (*settings.backbones, "baseline"):
+            for modality in (*MODALITIES, FUSION):
+                attention = find(results, protocol, "attention", modality, model)
+                random = find(results, protocol, "random", modality, model)
+                if attention is None or random is None:
+                    continue
+                by_fold = np.subtract(attention.fold_accuracy[1], random.fold_accuracy[1])
+                common = sorted(set(attention.per_object) & set(random.per_object))
+                by_object = [
+                    attention.per_object[o][0] / attention.per_object[o][1]
+                    - random.per_object[o][0] / random.per_object[o][1]
+                    for o in common
+                ]
+                rng = seeded(settings, "difference", protocol, modality, model)
+                out.append(
+                    Difference(
+                        protocol,
+                        modality,
+                        model,
+                        attention.init,
+                        t_interval(by_fold, limits=(-1.0, 1.0)),
+                        bootstrap_mean(by_object, rng, BOOTSTRAP_RESAMPLES),
+                        paired_permutation_test(by_fold, rng),
+                        paired_permutation_test(by_object, rng),
+                    )
+                )
+    return out
+
+
+def summary_rows(results: Sequence[Result], differences: Sequence[Difference]) -> list[dict]:
+    """Return one row per result and voting size, and one per paired difference (``summary.csv``)."""
+    rows = []
+    for r in results:
+        for n in VOTES:
+            interval = r.intervals[n]
+            boot = r.bootstrap if n == 1 and r.bootstrap else None
+            rows.append(
+                {
+                    "protocol": r.protocol,
+                    "strategy": r.strategy,
+                    "modality": r.modality,
+                    "model": r.model,
+                    "init": r.init,
+                    "voted": n,
+                    "mean": interval.mean,
+                    "ci_low": interval.low,
+                    "ci_high": interval.high,
+                    "folds": interval.count,
+                    "bootstrap_low": boot.low if boot else "",
+                    "bootstrap_high": boot.high if boot else "",
+                    "p_value": "",
+                }
+            )
+    for d in differences:
+        rows.append(
+            {
+                "protocol": d.protocol,
+                "strategy": "attention-random",
+                "modality": d.modality,
+                "model": d.model,
+                "init": d.init,
+                "voted": 1,
+                "mean": d.over_folds.mean,
+                "ci_low": d.over_folds.low,
+                "ci_high": d.over_folds.high,
+                "folds": d.over_folds.count,
+                "bootstrap_low": d.over_objects.low,
+                "bootstrap_high": d.over_objects.high,
+                "p_value": d.folds_test.p_value,
+            }
+        )
+    return rows

@@ -1,0 +1,166 @@
+"""The study's folds and report on synthetic samples: every table, a split by object, resuming.
+
+The samples are the synthetic ones of ``classify_synth`` (a colour and a stripe frequency per
+material, decaying partials per material in audio), built in memory; the networks train one
+epoch, so the test checks the study's machinery, not its accuracies.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from classify_synth import AUDIO_RATE_HZ, synthetic_clip, synthetic_image
+
+from vamat_classify import study_run
+from vamat_classify.core.dataset import MODALITIES, ModalityDataset
+from vamat_classify.study_report import write_study_report
+from vamat_classify.study_results import SUMMARY_COLUMNS
+from vamat_classify.study_run import FoldStore, StudySettings, TaskKey, make_splits, run_study_folds, tasks
+from vamat_sensors.core.scene_object import MATERIALS
+
+SETTINGS = StudySettings(folds=2, epochs=1, fusion_epochs=2, input_size="64")
+COUNTS = {"attention": 2, "random": 3}
+
+
+def synthetic_datasets(objects_per_material: int = 2) -> dict[str, ModalityDataset]:
+    rng = np.random.default_rng(0)
+    datasets = {m: ModalityDataset(m) for m in MODALITIES}
+    for material_index, material in enumerate(MATERIALS):
+        for k in range(objects_per_material):
+            object_id = f"synth_{material}_{k}"
+            for strategy, count in COUNTS.items():
+                for modality, data in datasets.items():
+                    for index in range(count):
+                        raw = (
+                            synthetic_clip(material_index, rng)
+                            if modality == "audio"
+                            else synthetic_image(material_index, rng, modality == "touch")
+                        )
+                        data.append(
+                            raw,
+                            material=material,
+                            object_id=object_id,
+                            episode_id=f"{object_id}:{strategy}",
+                            strategy=strategy,
+                            index=index,
+                            sample_rate_hz=AUDIO_RATE_HZ if modality == "audio" else 0,
+                        )
+    return datasets
+
+
+def run(root: Path, datasets: dict[str, ModalityDataset], settings: StudySettings = SETTINGS) -> Path:
+    splits = make_splits(datasets, settings)
+    run_study_folds(datasets, splits, settings, FoldStore(root / "folds"), root / "features")
+    return write_study_report(
+        root / "report",
+        FoldStore(root / "folds"),
+        splits,
+        settings,
+        datasets,
+        world={
+            "digest": "test",
+            "bags": ["synthetic"],
+            "objects": 12,
+            "object_set": "synthetic",
+            "materials": {},
+        },
+        stages={"folds": 1.0},
+        collection={"objects": 12},
+    )
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, ModalityDataset]]:
+    datasets = synthetic_datasets()
+    root = tmp_path_factory.mktemp("study")
+    run(root, datasets)
+    return root, datasets
+
+
+def test_report_holds_every_table_with_intervals(finished: tuple[Path, dict]) -> None:
+    root, _ = finished
+    report = (root / "report" / "report.md").read_text()
+    for heading in (
+        "The answer: attention minus random",
+        "Table 2",
+        "Table 3",
+        "Table 4",
+        "Table 5",
+        "Table 6",
+        "signal baseline",
+        "Confusion matrices",
+        "Discussion",
+        "The world and the settings",
+    ):
+        assert heading in report
+    assert "by object (unseen objects)" in report and "by sample (seen objects)" in report
+    assert "81.5" in report  # the seed's numbers stand beside vamat's
+    for figure in (
+        "differences.png",
+        "confusion_by_object_resnet18.png",
+        "confusion_by_sample_baseline.png",
+        "curves_by_object.png",
+    ):
+        assert (root / "report" / figure).stat().st_size > 1000 and f"]({figure})" in report
+
+
+def test_summary_has_a_row_per_result_and_per_paired_difference(finished: tuple[Path, dict]) -> None:
+    root, _ = finished
+    with (root / "report" / "summary.csv").open() as stream:
+        rows = list(csv.DictReader(stream))
+    assert tuple(rows[0]) == SUMMARY_COLUMNS
+    keys = {(r["protocol"], r["strategy"], r["modality"], r["model"], r["voted"]) for r in rows}
+    for protocol in ("by_object", "by_sample"):
+        for modality in (*MODALITIES, "fusion"):
+            for model in ("resnet18", "baseline"):
+                for strategy in ("attention", "random"):
+                    assert {(protocol, strategy, modality, model, v) for v in ("1", "3", "5")} <= keys
+                assert (protocol, "attention-random", modality, model, "1") in keys
+    for row in rows:
+        low, mean, high = float(row["ci_low"]), float(row["mean"]), float(row["ci_high"])
+        assert low <= mean <= high and row["folds"] == "2"
+        if row["strategy"] != "attention-random":
+            assert low >= 0.0 and high <= 1.0
+
+
+def test_by_object_folds_of_the_saved_split_share_no_object(finished: tuple[Path, dict]) -> None:
+    root, datasets = finished
+    split = json.loads((root / "report" / "split.json").read_text())
+    folds = [set(fold) for fold in split["by_object"]]
+    assert not folds[0] & folds[1]
+    assert folds[0] | folds[1] == set(datasets["vision"].object_ids)
+    store = FoldStore(root / "folds")
+    for key in tasks(SETTINGS):
+        if key.protocol == "by_object" and key.modality != "fusion":
+            _, info = store.load(key)
+            assert not set(info["train"]["objects"]) & set(info["test"]["objects"])
+            assert set(info["test"]["objects"]) == folds[key.fold]
+
+
+def test_an_interrupted_study_resumes_to_the_same_numbers(
+    finished: tuple[Path, dict], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    root, datasets = finished
+    settings = StudySettings(folds=2, epochs=1, fusion_epochs=2, input_size="64", protocols=("by_object",))
+    real_run_task = study_run.run_task
+    done: list[TaskKey] = []
+
+    def interrupted(key: TaskKey, *args: object) -> None:
+        if len(done) == 7:
+            raise KeyboardInterrupt
+        real_run_task(key, *args)
+        done.append(key)
+
+    monkeypatch.setattr(study_run, "run_task", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run(tmp_path, datasets, settings)
+    monkeypatch.setattr(study_run, "run_task", real_run_task)
+    finished_before = [key for key in tasks(settings) if FoldStore(tmp_path / "folds").has(key)]
+    assert finished_before == done
+    run(tmp_path, datasets, settings)
+    resumed = (tmp_path / "report" / "summary.csv").read_text()
+    assert resumed == run(tmp_path / "fresh", datasets, settings).with_name("summary.csv").read_text()
