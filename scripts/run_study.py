@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Run the study: does attention-guided sampling beat random sampling, by how much, and how surely?
 
-    python3 scripts/run_study.py                    # the default study on study63 (about 40 min on 2 cores)
+    python3 scripts/run_study.py                    # the default study on study63 (about 45 min on 2 cores)
     python3 scripts/run_study.py --preset tiny      # 2 objects per material, 2 folds, 1 epoch (CI)
     python3 scripts/run_study.py --backbones resnet18,densenet121,efficientnet_b0   # Table 3
 
@@ -13,7 +13,7 @@ Stages, each with progress:
    samples may be in training), for each strategy and fold, one network per modality and
    backbone, the feature-fusion MLP and the signal baseline. Finished tasks are kept under
    --work-dir, so an interrupted study continues where it stopped with the same numbers.
-3. **report**: results/<study>/report.md with every table of the seed beside vamat's (95 %
+3. **report**: results/<study>/report.md with every table of the paper beside vamat's (95 %
    intervals over folds, a bootstrap over objects, attention minus random with a paired
    permutation test), PNG figures, metrics.json, summary.csv and split.json.
 """
@@ -35,7 +35,7 @@ PRESETS: dict[str, dict] = {
         "objects_per_material": 0,
         "episodes_per_object": 1,
         "folds": 5,
-        "epochs": 8,
+        "epochs": 6,
         "fusion_epochs": 60,
         "input_size": "cpu",
     },
@@ -86,13 +86,13 @@ def get_args_parser() -> argparse.ArgumentParser:
         "--input-size",
         choices=["cpu", "224", "64"],
         default=None,
-        help="network input: cpu (112 px, 64 mel bands), the seed's 224 (128 bands) or "
+        help="network input: cpu (112 px, 64 mel bands), the paper's 224 (128 bands) or "
         "64 (32 bands, smoke runs)",
     )
     parser.add_argument(
         "--backbones",
         default="resnet18",
-        help="comma-separated: resnet18 (the seed's), densenet121, efficientnet_b0",
+        help="comma-separated: resnet18 (the paper's), densenet121, efficientnet_b0",
     )
     parser.add_argument("--protocols", default="by_object,by_sample", help="comma-separated protocols")
     parser.add_argument(

@@ -1,9 +1,9 @@
-"""Benchmark: the study's wall time per stage, and its training time against the seed's on a T4.
+"""Benchmark: the study's wall time per stage, and its training time against the paper's on a T4.
 
 Runs ``scripts/run_study.py`` in a fresh folder (so the collection runs through the cell) at the
 preset named by VAMAT_STUDY_PRESET (default: tiny; ``default`` is the full study, about 45 min
 on 2 cores). Prints the stages as the study measured them, each as a share of the whole, and the
-mean per-fold training time of every ResNet-18 with its ratio to the seed's Table 3 time for the
+mean per-fold training time of every ResNet-18 with its ratio to the paper's Table 3 time for the
 same modality and strategy (one fold's time scaled to the strategy's whole sample count).
 """
 
@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from vamat_classify.study_report import SEED_TABLE_3
+from vamat_classify.study_report import PAPER_TABLE_3
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -52,7 +52,7 @@ def test_study_wall_time_per_stage(tmp_path: Path) -> None:
         if r["model"] != "resnet18" or r["modality"] == "fusion":
             continue
         index = metrics["settings"]["strategies"].index(r["strategy"])
-        seed_s = SEED_TABLE_3["resnet18"][r["modality"]][1][index]
+        paper_s = PAPER_TABLE_3["resnet18"][r["modality"]][1][index]
         train_s = sum(r["train_time_s"]) / len(r["train_time_s"])
         scaled_s = (
             train_s
@@ -61,5 +61,5 @@ def test_study_wall_time_per_stage(tmp_path: Path) -> None:
         )
         print(
             f"  {r['protocol']:9s} {r['strategy']:9s} {r['modality']:6s} train {train_s:7.1f} s per fold; "
-            f"scaled to all samples / seed T4 {seed_s} s = {scaled_s / seed_s:.3f}"
+            f"scaled to all samples / paper's T4 {paper_s} s = {scaled_s / paper_s:.3f}"
         )

@@ -98,7 +98,7 @@ def test_report_holds_every_table_with_intervals(finished: tuple[Path, dict]) ->
     ):
         assert heading in report
     assert "by object (unseen objects)" in report and "by sample (seen objects)" in report
-    assert "81.5" in report  # the seed's numbers stand beside vamat's
+    assert "81.5" in report  # the paper's numbers stand beside vamat's
     for figure in (
         "differences.png",
         "confusion_by_object_resnet18.png",

@@ -1,4 +1,4 @@
-"""Write a study's report: the seed's Tables 2-6 beside vamat's, with intervals, figures and data.
+"""Write a study's report: the paper's Tables 2-6 beside vamat's, with intervals, figures and data.
 
 ``write_study_report`` writes into the output folder ``report.md``, ``metrics.json``,
 ``summary.csv``, ``split.json`` and small PNGs (confusion matrices summed over folds, learning
@@ -13,6 +13,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from vamat_classify.core.dataset import ModalityDataset
 from vamat_classify.core.evaluation import markdown_table
@@ -30,19 +31,19 @@ from vamat_classify.study_results import (
 from vamat_classify.study_run import BASELINE, FUSION, MODALITIES, FoldStore, StudySettings, StudySplits
 from vamat_sensors.core.scene_object import MATERIALS
 
-#: The seed's numbers (reference/benchmarks.md): ObjectFolder objects, ImageNet-pretrained networks,
+#: The paper's numbers (reference/benchmarks.md): ObjectFolder objects, ImageNet-pretrained networks,
 #: a random split of the samples (the by-sample protocol, most likely), no intervals given.
-SEED_TABLE_2 = {
+PAPER_TABLE_2 = {
     "attention": {"vision": 81.5, "touch": 74.21, "audio": 98.91},
     "random": {"vision": 66.1, "touch": 66.38, "audio": 94.87},
 }
-SEED_VOTING = {
+PAPER_VOTING = {
     "random": {1: (70.27, 66.33, 94.87), 3: (86.49, 71.75, 95.80), 5: (87.84, 76.67, 97.22)},
     "attention": {1: (81.63, 74.21, 98.91), 3: (91.84, 84.65, 99.20), 5: (91.84, 88.33, 100.0)},
 }
-SEED_FUSION = {1: 98.92, 3: 99.58, 5: 100.0}
+PAPER_FUSION = {1: 98.92, 3: 99.58, 5: 100.0}
 #: Table 3: accuracy (%) and training time (s, NVIDIA T4) per backbone, attention / random.
-SEED_TABLE_3 = {
+PAPER_TABLE_3 = {
     "resnet18": {
         "vision": ((81.50, 66.10), (1401, 1520)),
         "touch": ((74.21, 66.38), (649, 976)),
@@ -136,17 +137,17 @@ def table_2(results: Sequence[Result], settings: StudySettings) -> list[str]:
             )
     rows += [
         [
-            "seed (ImageNet, random split)",
+            "paper (ImageNet, random split)",
             s,
-            *(f"{SEED_TABLE_2[s][m]:.1f}" for m in MODALITIES),
-            f"{SEED_FUSION[1]:.1f}" if s == "attention" else "-",
+            *(f"{PAPER_TABLE_2[s][m]:.1f}" for m in MODALITIES),
+            f"{PAPER_FUSION[1]:.1f}" if s == "attention" else "-",
         ]
         for s in settings.strategies
-        if s in SEED_TABLE_2
+        if s in PAPER_TABLE_2
     ]
     return [
         f"## Table 2: accuracy (%) per strategy and modality, one sample ({model})",
-        "Mean over folds [95 % interval over folds]. The seed's fusion figure is its Table 6.",
+        "Mean over folds [95 % interval over folds]. The paper's fusion figure is its Table 6.",
         markdown_table(["protocol", "strategy", *COLUMNS], rows),
     ]
 
@@ -154,19 +155,19 @@ def table_2(results: Sequence[Result], settings: StudySettings) -> list[str]:
 def table_3(
     results: Sequence[Result], settings: StudySettings, datasets: Mapping[str, ModalityDataset]
 ) -> list[str]:
-    """Accuracy and time per backbone, and the training time against the seed's on a T4."""
+    """Accuracy and time per backbone, and the training time against the paper's on a T4."""
     rows = []
     for backbone in settings.backbones:
         for modality in MODALITIES:
             for index, strategy in enumerate(settings.strategies):
-                seed = SEED_TABLE_3.get(backbone, {}).get(modality)
+                paper = PAPER_TABLE_3.get(backbone, {}).get(modality)
                 for protocol in settings.protocols:
                     r = find(results, protocol, strategy, modality, backbone)
                     total = sum(1 for s in datasets[modality].strategies if s == strategy)
                     train_s = float(np.mean(r.train_time_s))
-                    # the seed trains once on (most of) all samples: scale one fold's time to all of them
+                    # the paper trains once on (most of) all samples: scale one fold's time to all of them
                     scaled_s = train_s * total / max(float(np.mean(r.train_samples)), 1.0)
-                    seed_s = seed[1][index] if seed and index < 2 else float("nan")
+                    paper_s = paper[1][index] if paper and index < 2 else float("nan")
                     rows.append(
                         [
                             backbone,
@@ -174,18 +175,18 @@ def table_3(
                             strategy,
                             PROTOCOL_NAMES[protocol],
                             with_interval(r),
-                            f"{seed[0][index]:.1f}" if seed and index < 2 else "-",
+                            f"{paper[0][index]:.1f}" if paper and index < 2 else "-",
                             f"{train_s:.1f}",
                             f"{np.mean(r.test_time_s):.2f}",
                             f"{int(np.mean(r.train_samples))} / {total}",
-                            f"{scaled_s / seed_s:.3g}" if np.isfinite(seed_s) else "-",
+                            f"{scaled_s / paper_s:.3g}" if np.isfinite(paper_s) else "-",
                         ]
                     )
     return [
         "## Table 3: accuracy and time per backbone",
-        "Training and test time: mean per fold on this machine's CPU (the seed's on an NVIDIA T4). "
+        "Training and test time: mean per fold on this machine's CPU (the paper's on an NVIDIA T4). "
         "*vamat / T4*: one fold's training time scaled to the strategy's whole sample count, over the "
-        "seed's training time; the seed does not say how many epochs it trained, so this compares "
+        "paper's training time; the paper does not say how many epochs it trained, so this compares "
         "runs, not hardware.",
         markdown_table(
             [
@@ -194,7 +195,7 @@ def table_3(
                 "strategy",
                 "protocol",
                 "acc %",
-                "seed acc %",
+                "paper acc %",
                 "train s",
                 "test s",
                 "train / all samples",
@@ -220,7 +221,7 @@ def voting_tables(results: Sequence[Result], settings: StudySettings) -> list[st
             for p in settings.protocols
             for n in VOTES
         ]
-        rows += [["seed", str(n), *(f"{v:.1f}" for v in SEED_VOTING[strategy][n])] for n in VOTES]
+        rows += [["paper", str(n), *(f"{v:.1f}" for v in PAPER_VOTING[strategy][n])] for n in VOTES]
         out += [
             f"## Table {number}: majority voting over n samples, {strategy} sampling (accuracy %, {model})",
             markdown_table(["protocol", "n", *MODALITIES], rows),
@@ -235,12 +236,12 @@ def voting_tables(results: Sequence[Result], settings: StudySettings) -> list[st
         for n in VOTES
     ]
     rows += [
-        ["seed", str(n), *(f"{SEED_FUSION[n]:.1f}" if s == "attention" else "-" for s in settings.strategies)]
+        ["paper", str(n), *(f"{PAPER_FUSION[n]:.1f}" if s == "attention" else "-" for s in settings.strategies)]
         for n in VOTES
     ]
     out += [
         f"## Table 6: voting with the feature-fusion MLP (accuracy %, {model} embeddings)",
-        "The seed does not say which strategy its Table 6 used; it is listed under attention.",
+        "The paper does not say which strategy its Table 6 used; it is listed under attention.",
         markdown_table(["protocol", "n", *settings.strategies], rows),
     ]
     return out
@@ -313,7 +314,7 @@ def figures(
 def discussion(
     differences: Sequence[Difference], results: Sequence[Result], settings: StudySettings
 ) -> list[str]:
-    """Say what the numbers show, generated from them, and why they differ from the seed's."""
+    """Say what the numbers show, generated from them, and why they differ from the paper's."""
     lines = []
     for d in (d for d in differences if d.model == settings.backbones[0]):
         low, high = d.over_folds.low, d.over_folds.high
@@ -347,13 +348,13 @@ def discussion(
         "## Discussion",
         *lines,
         "- Networks against the signal baseline (mean of both strategies): " + "; ".join(gaps) + ".",
-        "- Why the numbers differ from the seed's: the seed fine-tunes ImageNet weights, which cannot be "
+        "- Why the numbers differ from the paper's: the paper fine-tunes ImageNet weights, which cannot be "
         "loaded here, so every network starts from scratch on a few hundred samples; its objects are "
         "ObjectFolder's scanned meshes and recordings, vamat's are generated and simulated; its split is "
         "most likely by sample, which the by-sample rows approximate and which lets a network recognise "
         "an object it has seen. The by-object rows are the ones that say whether a material is recognised.",
         "- The simulated world was fixed before this study ran and nothing in it was tuned to reproduce "
-        "the seed's numbers.",
+        "the paper's numbers.",
     ]
 
 
@@ -368,8 +369,15 @@ def world_section(
         f"- Objects: {world['objects']} of `{world['object_set']}`, by material {world['materials']}.",
         f"- Collection: {json.dumps(collection)}.",
         f"- Study: {json.dumps(settings.as_dict())}.",
-        "- Parameters of the world (the simulators' and the orchestrator's YAML) are in `metrics.json`.",
+        f"- Code digest of the simulators, the attention model and the messages: "
+        f"`{world.get('code_digest', '-')}`.",
+        "<details><summary>The world's parameters (the simulators', the attention node's and the "
+        "orchestrator's YAML)</summary>\n\n```yaml\n"
+        + yaml.safe_dump(world.get("parameters", {}), sort_keys=True, width=100)
+        + "```\n</details>",
         "### Wall time per stage (s)",
+        "Folds: the summed time of each kind of task (a resumed study adds the tasks it ran to those that "
+        "ran before). Collection: this run's (0 when the bags were reused) and the bags' recorded time.",
         markdown_table(["stage", "s"], stage_rows),
     ]
 

@@ -1,7 +1,7 @@
 """Run a study's folds: every protocol, strategy, fold, backbone and modality, resumable.
 
 For each fold of each protocol (``core.protocols``) and each sampling strategy the study
-trains one network per modality and backbone (the seed's recipes), the feature-fusion MLP over
+trains one network per modality and backbone (the paper's recipes), the feature-fusion MLP over
 the three backbones' embeddings, and the signal baseline (``core.signal_baseline``) per
 modality and fused. What a fold task produces (test probabilities, embeddings, times,
 learning curves) is written to a ``FoldStore`` as soon as the task ends; a study run again
@@ -44,9 +44,9 @@ class StudySettings:
     """What decides a study's numbers once its samples are fixed; stored beside its results."""
 
     folds: int = 5  # k of both protocols' k-fold
-    epochs: int = 8  # maximum training epochs per network (touch stops early)
+    epochs: int = 6  # maximum training epochs per network (touch stops early)
     batch_size: int = 16
-    input_size: str = "cpu"  # one of preprocess.INPUT_SIZES: "cpu" 112 px, "224" the seed's, "64" smoke runs
+    input_size: str = "cpu"  # one of preprocess.INPUT_SIZES: "cpu" 112 px, "224" the paper's, "64" smoke runs
     backbones: tuple[str, ...] = ("resnet18",)  # first: the one of Tables 2, 4-6
     fusion_epochs: int = 60
     seed: int = 0  # seeds the folds, every network, the fusion and the voting draws
