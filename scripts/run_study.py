@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Run the study: does attention-guided sampling beat random sampling, by how much, and how surely?
 
-    python3 scripts/run_study.py                    # the default study on study63 (about 45 min on 2 cores)
+    python3 scripts/run_study.py                    # the default study on study63 (about 55 min on 2 cores)
     python3 scripts/run_study.py --preset tiny      # 2 objects per material, 2 folds, 1 epoch (CI)
     python3 scripts/run_study.py --backbones resnet18,densenet121,efficientnet_b0   # Table 3
 
@@ -192,7 +192,7 @@ def recorded_seconds(bag: Path) -> float:
 
 def evaluate(args, settings, collection, materials, bags: list[Path], world: dict, stages: dict) -> Path:
     """Stages 2 and 3: run the folds (resumable under --work-dir) and write the report."""
-    from vamat_cell.study_collection import world_parameters
+    from vamat_cell.study_collection import module_digest, world_parameters
     from vamat_classify.study_report import write_study_report
     from vamat_classify.study_run import (
         FoldStore,
@@ -205,7 +205,9 @@ def evaluate(args, settings, collection, materials, bags: list[Path], world: dic
     started = time.perf_counter()
     datasets = load_study_datasets(bags, Path("runs/cache"))
     stages["read bags"] = time.perf_counter() - started
-    work = args.work_dir / f"{args.name}-{stable_digest(*world['bags'], settings.as_dict())[:12]}"
+    # the folds depend on the samples (the bags), the settings and the classifiers' code
+    key = stable_digest(*world["bags"], settings.as_dict(), module_digest("vamat_classify.study_run"))
+    work = args.work_dir / f"{args.name}-{key[:12]}"
     logging.info(
         "stage 2/3 folds: %s; results kept in %s",
         ", ".join(f"{m} {len(d)} samples" for m, d in datasets.items()),

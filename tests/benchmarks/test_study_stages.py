@@ -1,7 +1,7 @@
 """Benchmark: the study's wall time per stage, and its training time against the paper's on a T4.
 
 Runs ``scripts/run_study.py`` in a fresh folder (so the collection runs through the cell) at the
-preset named by VAMAT_STUDY_PRESET (default: tiny; ``default`` is the full study, about 45 min
+preset named by VAMAT_STUDY_PRESET (default: tiny; ``default`` is the full study, about 55 min
 on 2 cores). Prints the stages as the study measured them, each as a share of the whole, and the
 mean per-fold training time of every ResNet-18 with its ratio to the paper's Table 3 time for the
 same modality and strategy (one fold's time scaled to the strategy's whole sample count).

@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pytest
 
+from vamat_classify.study_report import SECTIONS
+
 REPO = Path(__file__).resolve().parents[2]
 RUN_STUDY = REPO / "scripts" / "run_study.py"
 TIMEOUT_S = 900
@@ -43,16 +45,7 @@ def test_tiny_study_runs_end_to_end_and_resumes_from_its_bags_and_folds(tmp_path
     assert first.returncode == 0, first.stdout[-5000:]
     results = tmp_path / "results" / "study63-tiny"
     report = (results / "report.md").read_text()
-    for heading in (
-        "The answer: attention minus random",
-        "Table 2",
-        "Table 3",
-        "Table 4",
-        "Table 5",
-        "Table 6",
-        "signal baseline",
-        "The world and the settings",
-    ):
+    for heading in SECTIONS:
         assert heading in report
     assert "12 objects" in report and "[" in report  # intervals
     split = json.loads((results / "split.json").read_text())

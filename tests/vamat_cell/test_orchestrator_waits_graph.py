@@ -1,7 +1,7 @@
 """Before its first episode the orchestrator waits for a classifier of every modality the fusion node fuses.
 
 A sample written before a classifier listens, or before the orchestrator's writer has matched it,
-may never reach it (README, "The node graph"). The orchestrator reads the fusion node's
+may never reach it (docs/architecture.md, "Start-up and latching"). The orchestrator reads the fusion node's
 ``modalities`` and waits, bounded, for a subscriber other than the recorder on each of those
 sample topics. Here the real scene and fusion nodes run (fusion fusing audio only) and no
 attention node, and the one episode never gets past its plan; the test client stands in for

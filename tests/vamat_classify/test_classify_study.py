@@ -17,7 +17,7 @@ from classify_synth import AUDIO_RATE_HZ, synthetic_clip, synthetic_image
 
 from vamat_classify import study_run
 from vamat_classify.core.dataset import MODALITIES, ModalityDataset
-from vamat_classify.study_report import write_study_report
+from vamat_classify.study_report import SECTIONS, write_study_report
 from vamat_classify.study_results import SUMMARY_COLUMNS
 from vamat_classify.study_run import FoldStore, StudySettings, TaskKey, make_splits, run_study_folds, tasks
 from vamat_sensors.core.scene_object import MATERIALS
@@ -84,18 +84,7 @@ def finished(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, 
 def test_report_holds_every_table_with_intervals(finished: tuple[Path, dict]) -> None:
     root, _ = finished
     report = (root / "report" / "report.md").read_text()
-    for heading in (
-        "The answer: attention minus random",
-        "Table 2",
-        "Table 3",
-        "Table 4",
-        "Table 5",
-        "Table 6",
-        "signal baseline",
-        "Confusion matrices",
-        "Discussion",
-        "The world and the settings",
-    ):
+    for heading in SECTIONS:
         assert heading in report
     assert "by object (unseen objects)" in report and "by sample (seen objects)" in report
     assert "81.5" in report  # the paper's numbers stand beside vamat's
@@ -164,3 +153,20 @@ def test_an_interrupted_study_resumes_to_the_same_numbers(
     run(tmp_path, datasets, settings)
     resumed = (tmp_path / "report" / "summary.csv").read_text()
     assert resumed == run(tmp_path / "fresh", datasets, settings).with_name("summary.csv").read_text()
+
+
+def test_repeated_episodes_of_several_bags_stay_apart(tmp_path: Path) -> None:
+    from classify_synth import write_synthetic_bag
+
+    bags = [tmp_path / f"e{k}" for k in range(2)]
+    for k, bag in enumerate(bags):
+        write_synthetic_bag(
+            bag, objects_per_material=2, samples_per_modality=2, seed=k, strategies=("attention", "random")
+        )
+    datasets = study_run.load_study_datasets(bags, tmp_path / "cache")
+    vision = datasets["vision"]
+    assert len(vision) == 2 * 12 * 2 * 2
+    assert {e.rsplit("@", 1)[-1] for e in vision.episode_ids if "@" in e} == {"1"}
+    splits = make_splits(datasets, StudySettings(folds=2))  # by sample: every key is unique
+    keys = [k for fold in splits.by_sample["random"]["vision"] for k in fold]
+    assert len(keys) == len(set(keys)) == len(vision.select(strategy="random"))

@@ -26,6 +26,7 @@ from vamat_classify.study_results import (
     collect_results,
     find,
     paired_differences,
+    plain,
     summary_rows,
 )
 from vamat_classify.study_run import BASELINE, FUSION, MODALITIES, FoldStore, StudySettings, StudySplits
@@ -62,6 +63,19 @@ PAPER_TABLE_3 = {
 }
 PROTOCOL_NAMES = {"by_object": "by object (unseen objects)", "by_sample": "by sample (seen objects)"}
 COLUMNS = (*MODALITIES, FUSION)
+#: The headings every report has, in order (a reader and the tests can rely on them).
+SECTIONS = (
+    "The answer: attention minus random",
+    "Table 2",
+    "Table 3",
+    "Table 4",
+    "Table 5",
+    "Table 6",
+    "the signal baseline",
+    "Confusion matrices",
+    "Discussion",
+    "The world and the settings",
+)
 
 
 def pct(value: float) -> str:
@@ -106,6 +120,8 @@ def answer_section(differences: Sequence[Difference], settings: StudySettings) -
         "Paired over the same folds and objects. Intervals: 95 % Student-t over the "
         f"{settings.folds} folds, and 95 % percentile bootstrap over objects of the per-object "
         "differences. p: two-sided sign-flip permutation test over folds and over objects. "
+        "By object both strategies test the same objects in each fold; by sample each strategy's "
+        "folds hold its own samples, so there the pairing over objects is the one that matches. "
         "A difference whose interval holds 0 is not evidence that either strategy is better.",
         markdown_table(
             [
@@ -236,7 +252,11 @@ def voting_tables(results: Sequence[Result], settings: StudySettings) -> list[st
         for n in VOTES
     ]
     rows += [
-        ["paper", str(n), *(f"{PAPER_FUSION[n]:.1f}" if s == "attention" else "-" for s in settings.strategies)]
+        [
+            "paper",
+            str(n),
+            *(f"{PAPER_FUSION[n]:.1f}" if s == "attention" else "-" for s in settings.strategies),
+        ]
         for n in VOTES
     ]
     out += [
@@ -311,24 +331,33 @@ def figures(
     ]
 
 
+def verdict(d: Difference) -> str:
+    """Say in words what a paired difference shows: both intervals must agree for a finding."""
+    sides = [1 if i.low > 0 else -1 if i.high < 0 else 0 for i in (d.over_folds, d.over_objects)]
+    better = "attention" if sum(sides) > 0 else "random"
+    if sides[0] == sides[1] != 0:
+        finding = f"{better} is better (both intervals exclude 0)"
+    elif any(sides) and 0 in sides:
+        finding = f"weak evidence that {better} is better (one of the two intervals excludes 0)"
+    elif any(sides):
+        finding = "the two intervals disagree in direction: no finding"
+    else:
+        finding = "no difference can be told from noise"
+    return (
+        f"attention minus random {signed(d.over_folds.mean)} points (p = {d.folds_test.p_value:.3f} over "
+        f"folds, {d.objects_test.p_value:.3f} over objects): {finding}."
+    )
+
+
 def discussion(
     differences: Sequence[Difference], results: Sequence[Result], settings: StudySettings
 ) -> list[str]:
     """Say what the numbers show, generated from them, and why they differ from the paper's."""
-    lines = []
-    for d in (d for d in differences if d.model == settings.backbones[0]):
-        low, high = d.over_folds.low, d.over_folds.high
-        verdict = (
-            "attention is better"
-            if low > 0
-            else "random is better"
-            if high < 0
-            else "no difference can be told from noise"
-        )
-        lines.append(
-            f"- {PROTOCOL_NAMES[d.protocol]}, {d.modality}: attention minus random "
-            f"{signed(d.over_folds.mean)} points, p = {d.folds_test.p_value:.3f} over folds: {verdict}."
-        )
+    lines = [
+        f"- {PROTOCOL_NAMES[d.protocol]}, {d.modality}: {verdict(d)}"
+        for d in differences
+        if d.model == settings.backbones[0]
+    ]
     gaps = []
     for protocol in settings.protocols:
         for modality in MODALITIES:
@@ -344,9 +373,13 @@ def discussion(
             gaps.append(
                 f"{modality} {PROTOCOL_NAMES[protocol]}: network {pct(net)} %, baseline {pct(base)} %"
             )
+    lines.append(
+        f"- With {settings.folds} folds the smallest p a sign-flip test over folds can give is "
+        f"2 / 2^{settings.folds} = {2 / 2**settings.folds:.4f}; the test over objects resolves finer."
+    )
     return [
         "## Discussion",
-        *lines,
+        "\n".join(lines),
         "- Networks against the signal baseline (mean of both strategies): " + "; ".join(gaps) + ".",
         "- Why the numbers differ from the paper's: the paper fine-tunes ImageNet weights, which cannot be "
         "loaded here, so every network starts from scratch on a few hundred samples; its objects are "
@@ -367,7 +400,9 @@ def world_section(
         f"World digest `{world['digest']}` (object set, materials, simulator and attention code and "
         f"parameters, sampling); bags {', '.join(world['bags'])}.",
         f"- Objects: {world['objects']} of `{world['object_set']}`, by material {world['materials']}.",
-        f"- Collection: {json.dumps(collection)}.",
+        "- Collection: "
+        + json.dumps({k: len(v) if k == "objects" else v for k, v in collection.items()})
+        + " (the objects are listed in `metrics.json`).",
         f"- Study: {json.dumps(settings.as_dict())}.",
         f"- Code digest of the simulators, the attention model and the messages: "
         f"`{world.get('code_digest', '-')}`.",
@@ -430,40 +465,8 @@ def write_study_report(
         "world": world,
         "stages_s": dict(stages),
         "samples": counts,
-        "results": [result_dict(r) for r in results],
-        "differences": [difference_dict(d) for d in differences],
+        "results": [plain(r) for r in results],
+        "differences": [plain(d) for d in differences],
     }
     (output / "metrics.json").write_text(json.dumps(metrics, indent=1))
     return output / "report.md"
-
-
-def result_dict(r: Result) -> dict:
-    return {
-        "protocol": r.protocol,
-        "strategy": r.strategy,
-        "modality": r.modality,
-        "model": r.model,
-        "init": r.init,
-        "fold_accuracy": {str(n): v for n, v in r.fold_accuracy.items()},
-        "intervals": {str(n): i.as_dict() for n, i in r.intervals.items()},
-        "bootstrap": r.bootstrap.as_dict() if r.bootstrap else None,
-        "confusion": r.confusion.tolist(),
-        "per_object": r.per_object,
-        "train_time_s": r.train_time_s,
-        "test_time_s": r.test_time_s,
-        "train_samples": r.train_samples,
-        "test_samples": r.test_samples,
-    }
-
-
-def difference_dict(d: Difference) -> dict:
-    return {
-        "protocol": d.protocol,
-        "modality": d.modality,
-        "model": d.model,
-        "init": d.init,
-        "over_folds": d.over_folds.as_dict(),
-        "over_objects": d.over_objects.as_dict(),
-        "folds_test": d.folds_test.as_dict(),
-        "objects_test": d.objects_test.as_dict(),
-    }

@@ -10,6 +10,7 @@ an interval and a sign-flip permutation test. ``summary_rows`` flattens it all i
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -233,3 +234,16 @@ def summary_rows(results: Sequence[Result], differences: Sequence[Difference]) -
             }
         )
     return rows
+
+
+def plain(value: object) -> object:
+    """Return ``value`` as JSON-ready data: dataclasses as dicts, arrays as lists, keys as strings."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, dict):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [plain(v) for v in value]
+    return value

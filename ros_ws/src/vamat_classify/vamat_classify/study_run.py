@@ -30,7 +30,14 @@ from vamat_classify.core.dataset import MODALITIES, DatasetError, ModalityDatase
 from vamat_classify.core.experiment import embedding_set, train_network
 from vamat_classify.core.models import BACKBONES
 from vamat_classify.core.preprocess import INPUT_SIZES, PreprocessConfig
-from vamat_classify.core.protocols import PROTOCOLS, fold_parts, object_folds, sample_folds, sample_key
+from vamat_classify.core.protocols import (
+    PROTOCOLS,
+    FoldParts,
+    fold_parts,
+    object_folds,
+    sample_folds,
+    sample_key,
+)
 from vamat_classify.core.training import recipe
 from vamat_sensors.core.scene_object import MATERIALS
 
@@ -190,9 +197,9 @@ def run_study_folds(
     settings.validate()
     timing = store.root / "stages.json"
     stage_s: dict[str, float] = json.loads(timing.read_text()) if timing.is_file() else {}
-    started = time.perf_counter()
-    features = {m: baseline_features(d, feature_cache) for m, d in datasets.items()}
     todo = [key for key in tasks(settings) if not store.has(key)]
+    started = time.perf_counter()
+    features = {m: baseline_features(d, feature_cache) for m, d in datasets.items()} if todo else {}
     if todo:
         stage_s["baseline features"] = stage_s.get("baseline features", 0.0) + time.perf_counter() - started
     with tqdm(total=len(todo), desc="study folds", unit="task") as bar:
@@ -241,7 +248,7 @@ def run_task(
         else:
             arrays, info = network_task(key, data, parts, settings)
     store.save(key, arrays, info)
-    if "test_accuracy" in info:
+    if info.get("test_accuracy") is not None:
         tqdm.write(f"{key.name}: test accuracy {info['test_accuracy']:.3f} ({info['train_time_s']:.1f} s)")
 
 
@@ -259,7 +266,9 @@ def provenance(data: ModalityDataset, rows: np.ndarray) -> dict:
     return {"objects": [data.object_ids[i] for i in rows], "keys": [sample_key(data, i) for i in rows]}
 
 
-def network_task(key: TaskKey, data: ModalityDataset, parts, settings: StudySettings) -> tuple[dict, dict]:
+def network_task(
+    key: TaskKey, data: ModalityDataset, parts: FoldParts, settings: StudySettings
+) -> tuple[dict, dict]:
     """Train one backbone on the fold; keep test probabilities and every train and test embedding."""
     config = recipe(
         key.modality,
@@ -296,7 +305,9 @@ def network_task(key: TaskKey, data: ModalityDataset, parts, settings: StudySett
     return arrays, info
 
 
-def baseline_task(data: ModalityDataset, features: np.ndarray, parts, seed: int) -> tuple[dict, dict]:
+def baseline_task(
+    data: ModalityDataset, features: np.ndarray, parts: FoldParts, seed: int
+) -> tuple[dict, dict]:
     """Fit the linear baseline on the fold's training samples; keep its test probabilities."""
     started = time.perf_counter()
     model = signal_baseline.linear_classifier(seed).fit(features[parts.train], data.labels[parts.train])
@@ -367,10 +378,12 @@ def fuse(key: TaskKey, store: FoldStore, settings: StudySettings) -> tuple[dict,
 
 
 def baseline_features(data: ModalityDataset, cache: Path) -> np.ndarray:
-    """Return the baseline features of every sample, cached by the samples' keys and content size."""
-    keys = [sample_key(data, i) for i in range(len(data))]
-    digest = stable_digest(*keys, *(x.size for x in data.inputs))[:16]
-    path = Path(cache) / f"{data.modality}-{digest}.npy"
+    """Return the baseline features of every sample, cached by the samples' keys and contents."""
+    digest = hashlib.sha256()
+    for i, raw in enumerate(data.inputs):
+        digest.update(sample_key(data, i).encode())
+        digest.update(np.ascontiguousarray(raw).tobytes())
+    path = Path(cache) / f"{data.modality}-{digest.hexdigest()[:16]}.npy"
     if path.is_file():
         return np.load(path, allow_pickle=False)
     values = (

@@ -14,6 +14,14 @@ import numpy as np  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 
+def save(figure: plt.Figure, path: Path, dpi: int) -> Path:
+    """Lay out, write and close a figure."""
+    figure.tight_layout()
+    figure.savefig(path, dpi=dpi)
+    plt.close(figure)
+    return path
+
+
 def write_curves_csv(history: Sequence[dict], path: Path) -> Path:
     """Write one row per epoch with every field of the history."""
     with path.open("w", newline="") as stream:
@@ -38,10 +46,7 @@ def plot_learning_curves(history: Sequence[dict], title: str, path: Path) -> Pat
         axis.legend()
         axis.grid(alpha=0.3)
     figure.suptitle(title)
-    figure.tight_layout()
-    figure.savefig(path, dpi=100)
-    plt.close(figure)
-    return path
+    return save(figure, path, dpi=100)
 
 
 def draw_confusion(axis: plt.Axes, matrix: np.ndarray, labels: Sequence[str], title: str) -> plt.Axes:
@@ -62,10 +67,7 @@ def plot_confusion_matrix(matrix: np.ndarray, labels: Sequence[str], title: str,
     """Plot one confusion matrix with its colour bar."""
     figure, axis = plt.subplots(figsize=(6, 5))
     figure.colorbar(draw_confusion(axis, matrix, labels, title), ax=axis)
-    figure.tight_layout()
-    figure.savefig(path, dpi=100)
-    plt.close(figure)
-    return path
+    return save(figure, path, dpi=100)
 
 
 def plot_confusion_grid(panels: Sequence[Sequence[tuple[str, np.ndarray]]], labels: Sequence[str], title: str,
@@ -77,10 +79,7 @@ def plot_confusion_grid(panels: Sequence[Sequence[tuple[str, np.ndarray]]], labe
         for axis, (name, matrix) in zip(axis_row, row, strict=False):
             draw_confusion(axis, matrix, labels, name)
     figure.suptitle(title)
-    figure.tight_layout()
-    figure.savefig(path, dpi=70)
-    plt.close(figure)
-    return path
+    return save(figure, path, dpi=70)
 
 
 def plot_fold_curves(panels: Sequence[Sequence[tuple[str, Sequence[Sequence[dict]]]]], title: str,
@@ -105,10 +104,7 @@ def plot_fold_curves(panels: Sequence[Sequence[tuple[str, Sequence[Sequence[dict
             if histories:
                 axis.legend(fontsize=7)
     figure.suptitle(title)
-    figure.tight_layout()
-    figure.savefig(path, dpi=70)
-    plt.close(figure)
-    return path
+    return save(figure, path, dpi=70)
 
 
 def plot_intervals(rows: Sequence[tuple[str, float, float, float]], title: str, xlabel: str,
@@ -125,7 +121,4 @@ def plot_intervals(rows: Sequence[tuple[str, float, float, float]], title: str, 
     axis.set_xlabel(xlabel)
     axis.set_title(title)
     axis.grid(axis="x", alpha=0.3)
-    figure.tight_layout()
-    figure.savefig(path, dpi=80)
-    plt.close(figure)
-    return path
+    return save(figure, path, dpi=80)
