@@ -69,7 +69,7 @@ def run(root: Path, datasets: dict[str, ModalityDataset], settings: StudySetting
             "materials": {},
         },
         stages={"folds": 1.0},
-        collection={"objects": 12},
+        collection={"objects": sorted(set(datasets["vision"].object_ids))},
     )
 
 
