@@ -24,7 +24,6 @@ import argparse
 import logging
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import bootstrap
@@ -192,7 +191,8 @@ def recorded_seconds(bag: Path) -> float:
 
 def evaluate(args, settings, collection, materials, bags: list[Path], world: dict, stages: dict) -> Path:
     """Stages 2 and 3: run the folds (resumable under --work-dir) and write the report."""
-    from vamat_cell.study_collection import module_digest, world_parameters
+    from vamat_cell.core.code_digest import module_digest
+    from vamat_cell.study_collection import world_parameters
     from vamat_classify.study_report import write_study_report
     from vamat_classify.study_run import (
         FoldStore,
@@ -223,7 +223,7 @@ def evaluate(args, settings, collection, materials, bags: list[Path], world: dic
         args.output,
         store,
         splits,
-        replace(settings, device="cpu"),
+        settings,
         datasets,
         world=world_parameters(collection, materials) | world,
         stages=stages,

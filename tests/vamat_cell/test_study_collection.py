@@ -77,37 +77,3 @@ def test_a_failed_collection_is_an_error_naming_its_logs(tmp_path: Path, monkeyp
     monkeypatch.setattr(study_collection, "collect", lambda *args: (launcher.EXIT_FAILED, tmp_path / "none"))
     with pytest.raises(study_collection.CollectionError, match="logs"):
         study_bags(COLLECTION, MATERIALS, launcher.LaunchOptions(config_path=launcher.default_config_path()))
-
-
-def test_fingerprints_ignore_comments_and_docstrings_but_not_code(tmp_path: Path) -> None:
-    module = tmp_path / "m.py"
-    module.write_text('"""Doc."""\n\n\ndef f(x):\n    """Say why."""\n    return x + 1  # one\n')
-    first = study_collection.source_fingerprint(module)
-    module.write_text('"""Other doc."""\n\n\ndef f(x):\n    return x + 1\n')
-    assert study_collection.source_fingerprint(module) == first
-    module.write_text('"""Doc."""\n\n\ndef f(x):\n    return x + 2\n')
-    assert study_collection.source_fingerprint(module) != first
-    config = tmp_path / "c.yaml"
-    config.write_text("a: 1  # the one\nb: [2, 3]\n")
-    first = study_collection.source_fingerprint(config)
-    config.write_text("# header\nb: [2, 3]\na: 1\n")
-    assert study_collection.source_fingerprint(config) == first
-    interface = tmp_path / "X.msg"
-    interface.write_text("# A point.\nfloat64 x  # metres\n")
-    assert study_collection.source_fingerprint(interface) == b"float64 x"
-
-
-def test_the_folds_code_digest_covers_what_study_run_imports_and_not_the_report() -> None:
-    modules = study_collection.imported_modules("vamat_classify.study_run")
-    assert {
-        "vamat_classify.study_run",
-        "vamat_classify.core.training",
-        "vamat_classify.core.models",
-        "vamat_classify.core.signal_baseline",
-        "vamat_classify.bags",
-    } <= set(modules)
-    # the report is written from the folds: changing it must not train them again
-    assert not {"vamat_classify.study_report", "vamat_classify.study_results"} & set(modules)
-    assert study_collection.module_digest("vamat_classify.study_run") != study_collection.module_digest(
-        "vamat_classify.core.training"
-    )

@@ -10,10 +10,8 @@ episodes with ``seed + 1000 k``; repetition 0 is what the main job's collection 
 
 from __future__ import annotations
 
-import ast
 import dataclasses
 import hashlib
-import importlib.util
 import json
 import logging
 from collections import Counter
@@ -25,11 +23,14 @@ from ament_index_python.packages import get_package_share_directory
 
 from vamat_cell import launcher
 from vamat_cell.collection import collect, episode_settings
+from vamat_cell.core.code_digest import code_digest
 
 logger = logging.getLogger(__name__)
 
-#: Packages whose code and configs make the world the study samples (what a bag depends on).
+#: Packages whose code makes the world the study samples (what a bag depends on) ...
 WORLD_PACKAGES = ("vamat_sensors", "vamat_attention", "vamat_msgs")
+#: ... and those whose parameter files do.
+CONFIG_PACKAGES = ("vamat_sensors", "vamat_attention")
 #: The orchestrator's parameters decide the samples too (counts, forces, seeds).
 SAMPLING_CONFIG = ("vamat_cell", "orchestrator.yaml")
 REPETITION_SEED_STRIDE = 1000
@@ -60,15 +61,17 @@ class StudyCollection:
 
 def world_parameters(collection: StudyCollection, materials: dict[str, str]) -> dict:
     """Return what the world is: object set and materials, simulator and sampling parameters, code digest."""
-    configs = {}
-    for package in (*WORLD_PACKAGES[:2], SAMPLING_CONFIG[0]):
-        folder = Path(get_package_share_directory(package)) / "config"
-        names = (
-            [SAMPLING_CONFIG[1]]
-            if package == SAMPLING_CONFIG[0]
-            else sorted(p.name for p in folder.glob("*.yaml"))
+    files = [
+        (package, path.name)
+        for package in CONFIG_PACKAGES
+        for path in sorted((Path(get_package_share_directory(package)) / "config").glob("*.yaml"))
+    ]
+    configs = {
+        f"{package}/{name}": yaml.safe_load(
+            (Path(get_package_share_directory(package)) / "config" / name).read_text()
         )
-        configs.update({f"{package}/{name}": yaml.safe_load((folder / name).read_text()) for name in names})
+        for package, name in (*files, SAMPLING_CONFIG)
+    }
     return {
         "object_set": collection.object_set,
         "objects": len(collection.objects),
@@ -76,93 +79,6 @@ def world_parameters(collection: StudyCollection, materials: dict[str, str]) -> 
         "parameters": configs,
         "code_digest": code_digest(WORLD_PACKAGES),
     }
-
-
-def code_digest(packages: tuple[str, ...]) -> str:
-    """Return a sha256 over what the Python sources and interface files of ``packages`` do.
-
-    Each file counts by ``source_fingerprint``, so that editing a comment or a docstring does
-    not make a study collect its bags or train its folds again.
-    """
-    digest = hashlib.sha256()
-    for package in packages:
-        spec = importlib.util.find_spec(package)
-        roots = list(spec.submodule_search_locations or []) if spec else []
-        roots.append(get_package_share_directory(package))
-        for root in roots:
-            for path in sorted(Path(root).resolve().rglob("*")):
-                if path.suffix in (".py", ".msg", ".srv", ".yaml") and "__pycache__" not in path.parts:
-                    digest.update(f"{package}/{path.relative_to(Path(root).resolve())}".encode())
-                    digest.update(source_fingerprint(path))
-    return digest.hexdigest()
-
-
-def module_digest(module: str) -> str:
-    """Return a sha256 over ``module`` and every module of its package that it imports, transitively.
-
-    That is the code a computation in ``module`` can depend on (a study's folds depend on
-    ``vamat_classify.study_run``, not on the report written from them).
-    """
-    digest = hashlib.sha256()
-    for name, path in sorted(imported_modules(module).items()):
-        digest.update(name.encode())
-        digest.update(source_fingerprint(path))
-    return digest.hexdigest()
-
-
-def imported_modules(module: str) -> dict[str, Path]:
-    """Return the source file of ``module`` and of every module of its package it imports, transitively."""
-    package = module.split(".")[0]
-    found: dict[str, Path] = {}
-    todo = [module]
-    while todo:
-        name = todo.pop()
-        spec = importlib.util.find_spec(name) if name not in found else None
-        if spec is None or not spec.origin or not spec.origin.endswith(".py"):
-            continue
-        found[name] = Path(spec.origin)
-        for node in ast.walk(ast.parse(found[name].read_text())):
-            if isinstance(node, ast.ImportFrom) and node.module and node.module.split(".")[0] == package:
-                todo.append(node.module)
-                todo += [
-                    f"{node.module}.{alias.name}"
-                    for alias in node.names
-                    if is_module(f"{node.module}.{alias.name}")
-                ]
-            elif isinstance(node, ast.Import):
-                todo += [alias.name for alias in node.names if alias.name.split(".")[0] == package]
-    return found
-
-
-def is_module(name: str) -> bool:
-    """Tell whether ``name`` is an importable module (``from package import name`` may name either)."""
-    try:
-        return importlib.util.find_spec(name) is not None
-    except ModuleNotFoundError:
-        return False
-
-
-def source_fingerprint(path: Path) -> bytes:
-    """Return a file's content without its comments: a Python module's syntax tree without
-    docstrings, a YAML file's data, an interface file's lines without comments."""
-    text = path.read_text()
-    if path.suffix == ".py":
-        tree = ast.parse(text)
-        for node in ast.walk(tree):
-            body = getattr(node, "body", None)
-            if (
-                isinstance(body, list)
-                and body
-                and isinstance(body[0], ast.Expr)
-                and isinstance(body[0].value, ast.Constant)
-                and isinstance(body[0].value.value, str)
-            ):
-                node.body = body[1:] or [ast.Pass()]
-        return ast.dump(tree).encode()
-    if path.suffix == ".yaml":
-        return json.dumps(yaml.safe_load(text), sort_keys=True).encode()
-    lines = (line.split("#", 1)[0].strip() for line in text.splitlines())
-    return "\n".join(line for line in lines if line).encode()
 
 
 def world_digest(collection: StudyCollection, materials: dict[str, str]) -> str:
