@@ -58,10 +58,9 @@ def test_elastomer_never_passes_through_the_object_and_spreads_around_it() -> No
     step[:, 20:] = 0.0  # half the gel over a raised block
     pressed = press(step, 5.0, GEL)
     indentation = np.maximum(first_touch_gap(step, dome_offset(GEL)) + pressed.press_depth_m, 0.0)
-    inside = indentation > 0.3 * indentation.max()
-    inside[:, :22] = False  # two pixels off the block's edge, beyond the coating blur's reach
-    assert np.all(pressed.deformation_m[inside] >= 0.95 * indentation[inside])
-    assert pressed.deformation_m[:, 17].mean() > 0.0  # a skirt beyond the block's edge
+    assert np.all(pressed.deformation_m >= indentation.astype(np.float32))
+    assert pressed.deformation_m[:, 19].mean() > 0.0  # a skirt beyond the block's edge
+    assert pressed.deformation_m[:, :19].max() < pressed.deformation_m[:, 19].max()
     assert not pressed.contact_mask[:, :20].any()
 
 

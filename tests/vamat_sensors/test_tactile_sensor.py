@@ -9,7 +9,8 @@ import trimesh
 
 from vamat_sensors.core.gel import pixel_grid
 from vamat_sensors.core.scene_object import SurfaceTexture
-from vamat_sensors.core.tactile import TactileConfig, TactileSensor, relief_waves, sensor_rotation
+from vamat_sensors.core.surface_relief import relief_waves
+from vamat_sensors.core.tactile import TactileConfig, TactileSensor, sensor_rotation
 from vamat_sensors.core.tactile_shading import ShadingConfig
 
 BOX = trimesh.creation.box((0.10, 0.08, 0.06))  # faces at x = +-0.05, y = +-0.04, z = +-0.03
@@ -88,7 +89,7 @@ def test_facets_of_a_curved_surface_feel_smooth(sensor: TactileSensor) -> None:
     point = np.array([vertex[0], vertex[1], 0.0])  # on an edge between two facets, at mid-height
     pose = np.eye(4)
     pose[:3, :3], pose[:3, 3] = sensor_rotation(np.array([-1.0, 0.0, 0.0])), point
-    heights = sensor.height_map(cylinder, GLAZE, pose, 5.0)
+    heights = sensor.height_map(cylinder, pose, 5.0)
     x, _ = pixel_grid(sensor.config.gel)
     across = x[80]  # image x is the object's y here
     near = np.abs(across) < 0.005
@@ -157,9 +158,8 @@ def test_relief_is_fixed_to_the_object() -> None:
     rng = np.random.default_rng(5)
     points = rng.uniform(-0.05, 0.05, (100, 3))
     origin_a, origin_b = np.array([0.01, 0.02, 0.03]), np.array([-0.04, 0.0, 0.02])
-    axis = np.array([0.0, 0.0, 1.0])
-    heights_a = waves.height(origin_a, points - origin_a, axis, 1e-6)
-    heights_b = waves.height(origin_b, points - origin_b, axis, 1e-6)
+    heights_a = waves.height(origin_a, points - origin_a)
+    heights_b = waves.height(origin_b, points - origin_b)
     np.testing.assert_allclose(heights_a, heights_b, atol=1e-3 * GRAIN.roughness_rms_m * 10)
     assert np.std(heights_a) == pytest.approx(GRAIN.roughness_rms_m, rel=0.5)
 

@@ -17,7 +17,9 @@ reports the force it actually applied.
 
 The elastomer cannot follow steps sharper than its own thickness: around the contact it forms a
 smooth skirt (a Gaussian of ``smoothing_sigma_m`` of the indentation, never below it, since the
-gel must not pass through the object), then a light blur stands for the coating's thickness.
+gel must not pass through the object). The press reports the bed's pressure, with which
+``gel_relief`` decides how much micro-relief the gel takes on. The reflective coating (a
+pigmented skin of some micrometres) is thinner than a pixel and follows the gel's surface.
 """
 
 from __future__ import annotations
@@ -42,7 +44,6 @@ class GelConfig:
     thickness_m: float = 0.002  # elastomer thickness (spring length of the Winkler bed)
     max_press_depth_m: float = 0.005  # deepest press the sensor allows
     smoothing_sigma_m: float = 2.5e-4  # width of the elastomer's skirt around a contact
-    coating_sigma_px: float = 0.5  # blur of the reflective coating, pixels
 
     def validate(self) -> GelConfig:
         """Return self, or raise ValueError naming the first invalid field."""
@@ -56,8 +57,8 @@ class GelConfig:
         for name, value in positive.items():
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"gel {name} must be positive, got {value}")
-        if not (self.dome_max_m >= 0 and self.coating_sigma_px >= 0):
-            raise ValueError("gel dome_max_m and coating_sigma_px must not be negative")
+        if not self.dome_max_m >= 0:
+            raise ValueError(f"gel dome_max_m must not be negative, got {self.dome_max_m}")
         return self
 
     @property
@@ -77,6 +78,7 @@ class GelPress:
 
     deformation_m: np.ndarray  # HxW float32, how far the gel surface is pushed towards the camera
     contact_mask: np.ndarray  # HxW bool, where the gel touches the object
+    pressure_pa: np.ndarray  # HxW float32, the bed's contact pressure (0 where it does not touch)
     press_depth_m: float  # depth beyond the first touch
     force_n: float  # force the springs carry (the requested one unless the gel bottomed out)
 
@@ -142,15 +144,14 @@ def press(height_m: np.ndarray, force_n: float, config: GelConfig,
     gap = first_touch_gap(height_m, dome)
     shape = (config.height_px, config.width_px)
     if not np.isfinite(gap).any():
-        return GelPress(np.zeros(shape, np.float32), np.zeros(shape, bool), 0.0, 0.0)
+        return GelPress(np.zeros(shape, np.float32), np.zeros(shape, bool), np.zeros(shape, np.float32),
+                        0.0, 0.0)
     depth = press_depth_for_force(gap, force_n, config)
     indentation = np.maximum(np.nan_to_num(gap + depth, neginf=0.0), 0.0).astype(np.float32)
     pixel_w, pixel_h = config.pixel_size_m
     applied_n = float(indentation.sum(dtype=np.float64)) * config.spring_rate_pa_per_m * pixel_w * pixel_h
     skirt = cv2.GaussianBlur(indentation, (0, 0), sigmaX=config.smoothing_sigma_m / pixel_w,
                              sigmaY=config.smoothing_sigma_m / pixel_h, borderType=cv2.BORDER_REPLICATE)
-    deformation = np.maximum(indentation, skirt)
-    if config.coating_sigma_px > 0:
-        deformation = cv2.GaussianBlur(deformation, (0, 0), sigmaX=config.coating_sigma_px,
-                                       borderType=cv2.BORDER_REPLICATE)
-    return GelPress(deformation, indentation > 0, depth, applied_n)
+    pressure = indentation * np.float32(config.spring_rate_pa_per_m)
+    return GelPress(np.maximum(indentation, skirt), indentation > 0, pressure, depth, applied_n)
+

@@ -16,7 +16,7 @@ Every number the world uses for a material is in the tables of this module, with
   surface-finish charts (Ra of machining and forming processes, ISO 1302 / ASME B46.1 tables;
   SPI and VDI 3400 mould finishes for plastics; EN 10088-2 / ASTM A480 finishes for stainless
   steel; RMS ~ 1.1-1.25 Ra), wavelengths from the scale of the features (wood pores and
-  growth lines 0.5-2 mm, abrasive scratches 20-100 um, sand grains 0.2-1 mm).
+  growth lines 0.5-2 mm, the lay of a 120-180 grit brushing 50-300 um, sand grains 0.2-1 mm).
 """
 
 from __future__ import annotations
@@ -65,7 +65,7 @@ SURFACE_FINISHES: dict[str, SurfaceFinish] = {
     "painted": SurfaceFinish((1e-6, 4e-6), (0.5e-3, 2e-3), (0.3, 0.6)),  # paint over grain
     "glaze": SurfaceFinish((2e-8, 1e-7), (0.1e-3, 0.5e-3), (0.0, 0.1)),  # fired glaze, Ra < 0.1 um
     "bisque": SurfaceFinish((1e-6, 5e-6), (0.05e-3, 0.3e-3), (0.0, 0.1)),  # unglazed clay
-    "brushed": SurfaceFinish((2e-7, 1e-6), (20e-6, 100e-6), (0.85, 0.98)),  # No. 4 finish
+    "brushed": SurfaceFinish((2e-7, 1e-6), (50e-6, 300e-6), (0.85, 0.98)),  # No. 4, 120-180 grit lay
     "polished": SurfaceFinish((2e-8, 1e-7), (50e-6, 200e-6), (0.0, 0.2)),  # No. 8 mirror
     "cast": SurfaceFinish((6e-6, 25e-6), (0.2e-3, 1e-3), (0.0, 0.15)),  # sand casting, Ra 6-25 um
     "enamel": SurfaceFinish((5e-8, 3e-7), (0.1e-3, 0.5e-3), (0.0, 0.1)),  # vitreous enamel

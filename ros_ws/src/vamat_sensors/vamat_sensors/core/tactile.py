@@ -3,20 +3,23 @@
 One probe: the sensor's optical frame is set up with z along the approach direction; the gel's
 pixel grid is ray cast along z against the object (Embree through trimesh) to get the local
 height map of the surface under the gel, lifted from the mesh's facets onto the smooth surface
-they stand for (Phong tessellation; creases sharper than 30 degrees stay edges); the material's
-micro-relief (``SurfaceTexture``) is added, evaluated in the *object's* coordinates so the same
-spot always feels the same; the gel is pressed with the requested force and deformed
-(``gel``), and the deformation is shaded with the three coloured LEDs (``tactile_shading``).
-Nothing here knows the material's name: wood grain and glaze differ because their relief
-statistics differ.
+they stand for (Phong tessellation; creases sharper than 30 degrees stay edges). The gel is
+pressed onto that shape with the requested force (``gel``); where it touches, it takes on the
+object's micro-relief (``surface_relief``) as far as its elastic layer can under the local
+pressure (``gel_relief``), each relief wave averaged over a pixel's footprint; the three
+coloured LEDs light the gel's surface with the relief's exact slopes (``tactile_shading``), so
+the image changes in proportion to the slope along each LED's direction. What makes a finish
+visible is therefore the physics (its slopes, the pressure, the layer, the pixel pitch, the
+lens blur against the pixel noise), not a gain of its own. Nothing here knows the material's
+name: wood grain and glaze differ because their relief statistics differ.
 
 Resolution: TACTO's DIGIT rendering, 120 wide x 160 high over the 20 mm x 30 mm gel (the study
-used TACTO's images); the real DIGIT streams 320 x 240 (QVGA), which the gel grid also accepts.
+used TACTO's images), or the real DIGIT's QVGA stream (320 x 240, i.e. 240 wide x 320 high in
+this portrait frame: ``config/tactile_qvga.yaml``), which halves the pixel pitch.
 """
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,10 +35,9 @@ from vamat_sensors.core.gel import (
     press_depth_for_force,
 )
 from vamat_sensors.core.scene_object import SurfaceTexture
+from vamat_sensors.core.surface_relief import ReliefWaves, relief_waves
 from vamat_sensors.core.tactile_shading import ShadingConfig, TactileShader
 
-#: Plane waves summed into a micro-relief; more gives a less periodic relief, costs linearly.
-RELIEF_WAVES = 40
 #: Mesh edges bending more than this are real edges; gentler ones are facets of a smooth surface.
 CREASE_ANGLE_DEG = 30.0
 #: Phong tessellation's shape factor. 1/2 makes a triangle whose corners lie on a circle (a
@@ -76,7 +78,7 @@ class TactileReading:
     force_n: float  # force the gel carries (less than asked only when it bottomed out)
     contact_area_m2: float
     contact_mask: np.ndarray = field(repr=False)  # HxW bool
-    deformation_m: np.ndarray = field(repr=False)  # HxW float32 gel deformation
+    deformation_m: np.ndarray = field(repr=False)  # HxW float32: the press plus the relief the gel took on
     sensor_pose: np.ndarray = field(repr=False)  # 4x4 optical frame of the gel in the object frame
 
 
@@ -95,65 +97,6 @@ def sensor_rotation(direction: np.ndarray) -> np.ndarray:
         y = down - down.dot(z) * z
     y /= np.linalg.norm(y)
     return np.stack([np.cross(y, z), y, z], axis=1)
-
-
-@dataclass(frozen=True)
-class ReliefWaves:
-    """A solid micro-relief as a sum of plane waves: height = sum a cos(k . p + phase)."""
-
-    wave_vectors: np.ndarray  # Kx3, radians per metre, object frame
-    phases: np.ndarray  # K
-    amplitude_m: float  # per wave
-
-    def height(self, origin: np.ndarray, offsets: np.ndarray, view_axis: np.ndarray,
-               resolution_m: float) -> np.ndarray:
-        """Return the relief height (metres, along the normal) at object-frame points origin + offsets.
-
-        Seen along ``view_axis`` by a grid of spacing ``resolution_m``, each wave is damped by a
-        Gaussian of half that spacing over its wave number across the axis: finer relief than
-        the gel and its pixels resolve averages out instead of aliasing into false patterns.
-        The phase at ``origin`` is taken in float64 and the Nx3 ``offsets`` (a few cm at most) in
-        float32, which is exact enough and several times faster. Small products are written out
-        rather than left to BLAS, whose threads cost more than the work here.
-        """
-        if self.amplitude_m == 0.0 or len(offsets) == 0:
-            return np.zeros(len(offsets), np.float64)
-        along = (self.wave_vectors * view_axis).sum(axis=1)
-        across2 = np.maximum((self.wave_vectors**2).sum(axis=1) - along**2, 0.0)
-        gain = self.amplitude_m * np.exp(-0.125 * across2 * resolution_m**2)
-        k = self.wave_vectors.astype(np.float32)
-        start = (self.wave_vectors * origin).sum(axis=1) + self.phases
-        local = np.asarray(offsets, dtype=np.float32)
-        argument = k[:, 0:1] * local[:, 0]
-        argument += k[:, 1:2] * local[:, 1]
-        argument += k[:, 2:3] * local[:, 2]
-        argument += start.astype(np.float32)[:, None]
-        np.cos(argument, out=argument)
-        argument *= gain.astype(np.float32)[:, None]
-        return argument.sum(axis=0, dtype=np.float64)
-
-
-@functools.lru_cache(maxsize=256)
-def relief_waves(surface: SurfaceTexture) -> ReliefWaves:
-    """Draw an object's micro-relief from its texture statistics, seeded by ``surface.seed``.
-
-    Wave numbers scatter log-normally around 2 pi / wavelength. Anisotropy pulls the wave
-    vectors into the plane normal to a seeded fibre axis, so ridges run along that axis: a
-    solid texture, like wood whose grain shows as lines on every cut. The amplitude makes the
-    relief's RMS equal ``roughness_rms_m``.
-    """
-    if not (surface.roughness_rms_m >= 0 and surface.wavelength_m > 0 and 0 <= surface.anisotropy <= 1):
-        raise ValueError(f"invalid surface texture {surface}")
-    rng = np.random.default_rng(surface.seed)
-    axis = rng.normal(size=3)
-    axis /= np.linalg.norm(axis)
-    directions = rng.normal(size=(RELIEF_WAVES, 3))
-    directions -= surface.anisotropy * np.outer(directions @ axis, axis)
-    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
-    wave_numbers = 2.0 * np.pi / surface.wavelength_m * np.exp(0.35 * rng.normal(size=RELIEF_WAVES))
-    phases = rng.uniform(0.0, 2.0 * np.pi, RELIEF_WAVES)
-    amplitude = surface.roughness_rms_m * np.sqrt(2.0 / RELIEF_WAVES)
-    return ReliefWaves(directions * wave_numbers[:, None], phases, float(amplitude))
 
 
 @dataclass(frozen=True)
@@ -198,8 +141,7 @@ class TactileSensor:
         """The sensor's image at rest (no contact, no noise), HxWx3 float32 levels."""
         return self._shader.background
 
-    def height_map(self, mesh: trimesh.Trimesh, surface: SurfaceTexture, pose: np.ndarray,
-                   force_n: float) -> np.ndarray:
+    def height_map(self, mesh: trimesh.Trimesh, pose: np.ndarray, force_n: float) -> np.ndarray:
         """Return HxW heights (metres, towards the sensor, from the gel plane) of the surface under the gel.
 
         Each pixel's ray starts ``standoff_m`` behind the gel plane; its first hit gives the
@@ -209,7 +151,7 @@ class TactileSensor:
         (the sensor would come from within the object). Where the gel can touch (the smooth
         shape's press for ``force_n`` plus a margin), the hits are lifted from the facets onto
         the smooth surface they stand for by Phong tessellation (a cup's wall feels round, not
-        polygonal; real edges stay sharp) and the micro-relief is added.
+        polygonal; real edges stay sharp).
         """
         gel = self.config.gel
         rotation, axis = pose[:3, :3], pose[:3, 2]
@@ -228,43 +170,68 @@ class TactileSensor:
         gap = first_touch_gap(heights.reshape(gel.height_px, gel.width_px), self._dome).ravel()
         if not np.isfinite(gap).any():
             return heights.reshape(gel.height_px, gel.width_px)
-        waves = relief_waves(surface)
-        margin = (press_depth_for_force(gap, force_n, gel) + DETAIL_MARGIN_M
-                  + 8.0 * waves.amplitude_m * np.sqrt(RELIEF_WAVES / 2.0))
+        margin = press_depth_for_force(gap, force_n, gel) + DETAIL_MARGIN_M
         hit = rays < len(heights)
         detailed = hit & (gap[np.minimum(rays, len(heights) - 1)] > -margin)
         lifted = detailed & ~facing_away & smooth.curved_faces[triangles]
         heights[rays[lifted]] -= np.einsum("ij,j->i", phong_lift(smooth.mesh, triangles[lifted],
                                                                  locations[lifted]), axis)
-        if waves.amplitude_m > 0.0:
-            pixels = rays[detailed]
-            local = self._grid[pixels].copy()
-            local[:, 2] = -heights[pixels]
-            heights[pixels] += waves.height(pose[:3, 3], rotate(local, rotation), axis, max(gel.pixel_size_m))
         return heights.reshape(gel.height_px, gel.width_px)
 
     def probe(self, mesh: trimesh.Trimesh, surface: SurfaceTexture, point: np.ndarray, direction: np.ndarray,
               force_n: float, seed: int) -> TactileReading:
-        """Press the sensor onto ``mesh`` at ``point`` along ``direction`` with ``force_n``.
+        """Press the sensor onto ``mesh``, whose surface has the texture ``surface``, at ``point``.
 
         Requests come checked by ``probe_request`` (point on the surface, direction into it,
         force in range); what would break the computation (NaN, a zero direction, a force that
         is not positive) raises ValueError here too. The gel's apex starts at the point and
-        travels at most ``reach_m`` further; if it meets nothing, the reading has no contact and
-        shows the sensor at rest. Same inputs and seed give the same image, byte for byte.
+        travels at most ``reach_m`` further along ``direction``; if it meets nothing, the
+        reading has no contact and shows the sensor at rest. Same inputs and seed give the same
+        image, byte for byte.
         """
+        return self.probe_relief(mesh, relief_waves(surface), point, direction, force_n, seed)
+
+    def probe_relief(self, mesh: trimesh.Trimesh, relief: ReliefWaves, point: np.ndarray,
+                     direction: np.ndarray, force_n: float, seed: int) -> TactileReading:
+        """As ``probe``, with the micro-relief given wave by wave (a single sinusoid, in the tests)."""
         if not (np.all(np.isfinite(point)) and np.all(np.isfinite(direction)) and np.any(direction)
                 and force_n > 0):
             raise ValueError("a probe needs a finite point, a non-zero direction and a positive force")
+        gel = self.config.gel
         pose = np.eye(4)
         pose[:3, :3] = sensor_rotation(direction)
         pose[:3, 3] = np.asarray(point, dtype=np.float64)
-        heights = self.height_map(mesh, surface, pose, force_n)
+        heights = self.height_map(mesh, pose, force_n)
         if not np.max(heights - self._dome) >= -self.config.reach_m:
             heights = np.full(heights.shape, -np.inf)  # nothing within reach: the gel stays at rest
-        pressed = press(heights, force_n, self.config.gel, self._dome)
-        image = self._shader.shade(pressed.deformation_m, np.random.default_rng(seed))
-        return reading(image, pressed, self.config.gel, pose)
+        pressed = press(heights, force_n, gel, self._dome)
+        deformation, slopes = pressed.deformation_m, None
+        if pressed.contact and relief.amplitude_m > 0.0:
+            relief_m, slopes = self._relief_on_gel(relief, pose, heights, pressed)
+            deformation = deformation + relief_m
+        # The shading takes the relief's exact slopes; its height (micrometres) moves nothing else.
+        image = self._shader.shade(pressed.deformation_m, np.random.default_rng(seed), slopes)
+        return reading(image, pressed, deformation, gel, pose)
+
+    def _relief_on_gel(self, relief: ReliefWaves, pose: np.ndarray, heights: np.ndarray,
+                       pressed: GelPress) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+        """Return the HxW relief the pressed gel takes on (zero where it does not touch) and its slopes."""
+        gel = self.config.gel
+        pixel_w, pixel_h = gel.pixel_size_m
+        pixels = np.flatnonzero(pressed.contact_mask)
+        with np.errstate(invalid="ignore"):  # -inf beside a silhouette: no slope known there
+            shape_slopes = np.nan_to_num(np.gradient(heights, pixel_h, pixel_w), nan=0.0, posinf=0.0,
+                                         neginf=0.0)
+        local = self._grid[pixels].copy()
+        local[:, 2] = -heights.ravel()[pixels]
+        slope_y, slope_x = (slope.ravel()[pixels] for slope in shape_slopes)
+        on_gel = relief.on_gel(pose[:3, 3], pose[:3, :3], rotate(local, pose[:3, :3]),
+                               np.stack([slope_x, slope_y], axis=1), (pixel_w, pixel_h),
+                               pressed.pressure_pa.ravel()[pixels], gel)
+        planes = [np.zeros(heights.shape, np.float32) for _ in range(3)]
+        for plane, values in zip(planes, (on_gel.height_m, on_gel.slope_x, on_gel.slope_y), strict=True):
+            plane.ravel()[pixels] = values
+        return planes[0], (planes[1], planes[2])
 
 
 def phong_lift(mesh: trimesh.Trimesh, triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -299,10 +266,11 @@ def rotate(points: np.ndarray, rotation: np.ndarray) -> np.ndarray:
     return points[:, 0:1] * rotation[:, 0] + points[:, 1:2] * rotation[:, 1] + points[:, 2:3] * rotation[:, 2]
 
 
-def reading(image: np.ndarray, pressed: GelPress, gel: GelConfig, pose: np.ndarray) -> TactileReading:
-    """Bundle a pressed gel and its image into a reading."""
+def reading(image: np.ndarray, pressed: GelPress, deformation_m: np.ndarray, gel: GelConfig,
+            pose: np.ndarray) -> TactileReading:
+    """Bundle a pressed gel, the deformation the camera saw and its image into a reading."""
     pixel_w, pixel_h = gel.pixel_size_m
     return TactileReading(
         image=image, contact=pressed.contact, press_depth_m=pressed.press_depth_m, force_n=pressed.force_n,
         contact_area_m2=float(pressed.contact_mask.sum()) * pixel_w * pixel_h,
-        contact_mask=pressed.contact_mask, deformation_m=pressed.deformation_m, sensor_pose=pose)
+        contact_mask=pressed.contact_mask, deformation_m=deformation_m, sensor_pose=pose)

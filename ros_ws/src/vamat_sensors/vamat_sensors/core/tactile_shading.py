@@ -5,9 +5,11 @@ blue LEDs sit on a ring of ``light_radius_m`` at 30, 150 and 270 degrees (measur
 optical frame from x towards y, i.e. clockwise in the image), as in TACTO's DIGIT
 configuration, ``light_depth_m`` behind the gel: nearer to it than the camera, so they light it
 at a slant as DIGIT's LEDs at the gel's rim do, which makes small slopes show. Each gel pixel
-is a point of the gel surface with a normal from the deformation's gradient; it is lit by the
-three point lights (Lambert ``kd`` plus a little Phong ``ks``/``shininess``, inverse-square
-fall-off relative to the gel centre).
+is a point of the gel surface with a normal from the deformation's gradient (plus the exact
+slopes of micro-relief, which finite differences of pixels would blunt); it is lit by the three
+point lights (Lambert ``kd`` plus a little Phong ``ks``/``shininess``, inverse-square fall-off
+relative to the gel centre). For small slopes the Lambert term changes in proportion to the
+slope along each light's direction: the photometric response of GelSight-type sensors.
 
 As TACTO does, the output is the difference between this render and the render of the
 undeformed gel, blurred, added to a background image of the sensor at rest; the background is
@@ -80,14 +82,20 @@ class TactileShader:
         self._flat = self.render(np.zeros(x.shape, np.float32))
         self.background = self._make_background()
 
-    def render(self, deformation_m: np.ndarray) -> np.ndarray:
+    def render(self, deformation_m: np.ndarray,
+               relief_slopes: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
         """Return HxWx3 float32 radiance of the gel pushed towards the camera by ``deformation_m``.
 
+        The surface's slopes are the deformation's finite differences plus ``relief_slopes``
+        (HxW along x and y), the exact slopes of detail finer than finite differences keep.
         Works on HxW planes per component: small last axes make numpy slow.
         """
         pixel_w, pixel_h = self._gel.pixel_size_m
         depth = deformation_m.astype(np.float32)
         slope_y, slope_x = np.gradient(depth, pixel_h, pixel_w)
+        if relief_slopes is not None:
+            slope_x += relief_slopes[0]
+            slope_y += relief_slopes[1]
         # The gel surface is z = -depth; its unit normal facing the camera is (-dz/dx, -dz/dy, -1) / norm.
         inverse_norm = 1.0 / np.sqrt(slope_x**2 + slope_y**2 + 1.0)
         nx, ny, nz = -slope_x * inverse_norm, -slope_y * inverse_norm, -inverse_norm
@@ -110,9 +118,11 @@ class TactileShader:
                 radiance[channel] += color[channel] * intensity
         return np.ascontiguousarray(radiance.transpose(1, 2, 0))
 
-    def shade(self, deformation_m: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    def shade(self, deformation_m: np.ndarray, rng: np.random.Generator,
+              relief_slopes: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
         """Return the HxWx3 uint8 tactile image of a deformation, with noise drawn from ``rng``."""
-        difference = (self.render(deformation_m) - self._flat) * (255.0 * self._config.contrast)
+        radiance = self.render(deformation_m, relief_slopes)
+        difference = (radiance - self._flat) * (255.0 * self._config.contrast)
         if self._config.blur_sigma_px > 0:
             difference = cv2.GaussianBlur(difference, (0, 0), sigmaX=self._config.blur_sigma_px,
                                           borderType=cv2.BORDER_REPLICATE)
