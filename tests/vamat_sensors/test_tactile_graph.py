@@ -2,9 +2,11 @@
 
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
+from ament_index_python.packages import get_package_share_directory
 from scene_client import announced_mesh
 from sensor_msgs.msg import Image
 from service_msgs.msg import ServiceEventInfo
@@ -47,9 +49,7 @@ def test_tactile_probes_the_loaded_object_from_another_process(start_node, ros_c
 
     loaded = ros_client.call(LoadObject, "scene/load_object", LoadObject.Request(object_id=OBJECT_ID))
     assert loaded.success, scene.log()
-    mesh = announced_mesh(ros_client, OBJECT_ID)
-    upward = np.flatnonzero(mesh.face_normals[:, 2] > 0.9)
-    top = mesh.triangles_center[upward[np.argmax(mesh.triangles_center[upward, 2])]]  # highest upward face
+    top = highest_upward_face(announced_mesh(ros_client, OBJECT_ID))
     response = probe_once_announced(ros_client, probe_request(top, DOWN, seed=3))
     assert response.success, response.message + tactile.log()
     image = conversions.msg_to_image(response.image)
@@ -72,6 +72,25 @@ def test_tactile_probes_the_loaded_object_from_another_process(start_node, ros_c
         assert not refused.success and reason.lower() in refused.message.lower(), refused.message
     ros_client.wait_for(lambda: len(images) >= 2, timeout_s=10, what="tactile/image_raw")
     assert tactile.alive() and scene.alive(), tactile.log()
+
+
+def highest_upward_face(mesh) -> np.ndarray:
+    upward = np.flatnonzero(mesh.face_normals[:, 2] > 0.9)
+    return mesh.triangles_center[upward[np.argmax(mesh.triangles_center[upward, 2])]]
+
+
+@pytest.mark.graph
+def test_the_qvga_configuration_streams_the_digits_320_by_240(start_node, ros_client) -> None:
+    qvga = Path(get_package_share_directory("vamat_sensors")) / "config" / "tactile_qvga.yaml"
+    scene = start_node("vamat_sensors", "scene")
+    tactile = start_node("vamat_sensors", "tactile", params_file=qvga)
+    loaded = ros_client.call(LoadObject, "scene/load_object", LoadObject.Request(object_id=OBJECT_ID),
+                             timeout_s=90)
+    assert loaded.success, scene.log()
+    top = highest_upward_face(announced_mesh(ros_client, OBJECT_ID))
+    response = probe_once_announced(ros_client, probe_request(top, DOWN, seed=3))
+    assert response.success, response.message + tactile.log()
+    assert conversions.msg_to_image(response.image).shape == (320, 240, 3) and response.contact
 
 
 @pytest.mark.graph

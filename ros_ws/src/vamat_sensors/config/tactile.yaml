@@ -3,8 +3,8 @@ tactile:
   ros__parameters:
     service_introspection: metadata  # service events: metadata (the data is on the sensor topic), contents or off
     object_set: study63            # object set name or manifest path; the scene node's too
-    image_width: 120               # pixels (TACTO renders DIGIT at 120 wide x 160 high; DIGIT streams 320x240)
-    image_height: 160              # pixels
+    image_width: 120               # pixels: TACTO's DIGIT render, 120 wide x 160 high (tactile_qvga.yaml: the
+    image_height: 160              # pixels   real DIGIT's 320 x 240 stream, 240 wide x 320 high)
     gel_width_m: 0.020             # gel extent along image x, m (TACTO's DIGIT gel: 20 mm x 30 mm)
     gel_height_m: 0.030            # gel extent along image y, m
     gel_stiffness_pa: 3.0e5        # Young's modulus of the silicone elastomer, Pa

@@ -24,8 +24,8 @@ from vamat_sensors.sensor_node import SimulatedSensorNode, spin_node
 #: Every parameter: name -> (default, description). Defaults also live in config/tactile.yaml.
 PARAMETERS: dict[str, tuple[object, str]] = {
     "object_set": ("study63", "object set name or manifest path; must match the scene node's"),
-    "image_width": (120, "tactile image width, pixels (TACTO's DIGIT: 120)"),
-    "image_height": (160, "tactile image height, pixels (TACTO's DIGIT: 160)"),
+    "image_width": (120, "tactile image width, pixels (TACTO's DIGIT: 120; the DIGIT's QVGA stream: 240)"),
+    "image_height": (160, "tactile image height, pixels (TACTO's DIGIT: 160; the DIGIT's QVGA stream: 320)"),
     "gel_width_m": (0.020, "gel extent along the image's x axis, m"),
     "gel_height_m": (0.030, "gel extent along the image's y axis, m"),
     "gel_stiffness_pa": (3.0e5, "Young's modulus of the elastomer, Pa"),
