@@ -1,14 +1,16 @@
-"""scripts/gallery.py: framing of the views and the layout of the contact sheet."""
+"""scripts/gallery.py: framing of the views, the layout of the contact sheet and of the finish sheet."""
 
 import sys
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 from camera_test_objects import make_object
 
 from vamat_sensors.core.camera_model import validate_camera_pose
 from vamat_sensors.core.renderer import Renderer, RendererConfig
+from vamat_sensors.core.tactile import TactileSensor
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
 import gallery  # noqa: E402  (a script, importable once scripts/ is on the path)
@@ -39,3 +41,19 @@ def test_contact_sheet_lays_out_labelled_views() -> None:
         assert (views.min(axis=-1) < 200).mean() > 0.05
         assert (text < 128).any()
     assert np.all(sheet[cell_h + 1:, cell_w + 1:] == 255)
+
+
+def test_finish_sheet_has_a_row_per_finish_and_the_rough_one_shows_detail() -> None:
+    sensor = TactileSensor()
+    sheet = gallery.finish_sheet(sensor, ["glaze", "cast"], [2.0, 8.0], seed=0)
+    again = gallery.finish_sheet(sensor, ["glaze", "cast"], [2.0, 8.0], seed=0)
+    assert sheet.shape == (gallery.LABEL_HEIGHT_PX + 2 * 160, gallery.FINISH_LABEL_WIDTH_PX + 4 * 120, 3)
+    assert sheet.tobytes() == again.tobytes()
+
+    def detail(row: int, column: int) -> float:  # fine detail in the middle of one press
+        top = gallery.LABEL_HEIGHT_PX + 160 * row
+        left = gallery.FINISH_LABEL_WIDTH_PX + 120 * column
+        tile = sheet[top + 50:top + 110, left + 30:left + 90].astype(np.float32)
+        return float((tile - cv2.GaussianBlur(tile, (0, 0), 2.0)).std())
+
+    assert detail(1, 1) > 1.2 * detail(0, 1)  # cast iron against glaze, flat face at 8 N
