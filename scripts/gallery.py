@@ -12,12 +12,14 @@ category and material: a quick look at whether the simulated world looks right.
 
 ``--touch`` draws one surface of each finish of the material table and presses the tactile
 sensor (its defaults: gel, optics, DIGIT noise) onto a flat face and onto a cylinder of 3 cm
-radius at three forces: one row per finish, labelled with its RMS height and wavelength.
+radius at three forces: one row per finish, labelled with its RMS height and wavelength; it
+prints, and writes to finishes.csv, how strongly each press shows the relief against the noise.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import math
 import time
@@ -135,8 +137,15 @@ def contact_sheet(objects: list[SceneObject], renderer: Renderer, views: int, co
 
 
 def finish_sheet(sensor: TactileSensor, finishes: list[str], forces: list[float], seed: int,
-                 progress: tqdm | None = None) -> np.ndarray:
-    """Return the RGB sheet of surface finishes: a row per finish, flat then curved presses per force."""
+                 progress: tqdm | None = None) -> tuple[np.ndarray, list[dict]]:
+    """Return the RGB sheet of surface finishes (a row per finish, flat then curved presses per force).
+
+    And per press how strongly the relief shows: the standard deviation, inside the contact, of
+    the image minus the same press without relief (same noise seed, so the noise cancels), in
+    levels and as a ratio to the pixel noise.
+    """
+    import dataclasses
+
     import numpy as np
     import trimesh
 
@@ -150,23 +159,30 @@ def finish_sheet(sensor: TactileSensor, finishes: list[str], forces: list[float]
     gel = sensor.config.gel
     header = [label([""], FINISH_LABEL_WIDTH_PX)] + [
         label([f"{place} {force:g} N"], gel.width_px) for place in places for force in forces]
-    rows = [np.hstack(header)]
+    rows, visibility = [np.hstack(header)], []
     for finish in finishes:
         rng = np.random.default_rng(np.random.SeedSequence([seed, *finish.encode()]))
         surface = draw_surface(finish, rng)
         tiles = [label([finish, f"RMS {surface.roughness_rms_m * 1e6:.2g} um",
                         f"wavelength {surface.wavelength_m * 1e3:.2g} mm",
                         f"anisotropy {surface.anisotropy:.2f}"], FINISH_LABEL_WIDTH_PX, gel.height_px)]
-        for mesh, point, direction in places.values():
+        plain_surface = dataclasses.replace(surface, roughness_rms_m=0.0)
+        for place, (mesh, point, direction) in places.items():
             for force in forces:
-                reading = sensor.probe(mesh, surface, np.array(point), np.array(direction), force, seed)
+                at = (np.array(point), np.array(direction), force, seed)
+                reading = sensor.probe(mesh, surface, *at)
+                relief = reading.image.astype(np.float32) - sensor.probe(mesh, plain_surface, *at).image
+                levels = float(relief[reading.contact_mask].std()) if reading.contact else 0.0
+                visibility.append({"finish": finish, "place": place, "force_n": force,
+                                   "relief_levels": round(levels, 3),
+                                   "relief_to_noise": round(levels / sensor.config.shading.noise_std, 3)})
                 tiles.append(reading.image)
         rows.append(np.hstack(tiles))
         if progress is not None:
             progress.update(1)
     sheet = np.vstack(rows)
     sheet[LABEL_HEIGHT_PX::gel.height_px, :] = 200  # thin grey rules between the rows
-    return sheet
+    return sheet, visibility
 
 
 def write_sheet(sheet: np.ndarray, output: Path, args: argparse.Namespace, extra: dict) -> Path:
@@ -199,10 +215,19 @@ def touch_main(args: argparse.Namespace, stamp: str) -> None:
         raise SystemExit("gallery.py: --forces must be positive")
     finishes = list(SURFACE_FINISHES)
     with tqdm(total=len(finishes), desc="finishes", unit="finish") as bar:
-        sheet = finish_sheet(sensor, finishes, forces, args.seed, progress=bar)
+        sheet, visibility = finish_sheet(sensor, finishes, forces, args.seed, progress=bar)
     output = args.output or bootstrap.ROOT / "runs" / "gallery" / f"finishes-{width}x{height}-{stamp}"
     path = write_sheet(sheet, output, args, {"finishes": finishes})
-    print(f"wrote {path} ({len(finishes)} finishes, {sheet.shape[1]}x{sheet.shape[0]} px)")
+    with (output / "finishes.csv").open("w", newline="") as stream:
+        writer = csv.DictWriter(stream, fieldnames=list(visibility[0]))
+        writer.writeheader()
+        writer.writerows(visibility)
+    print("relief / pixel noise (std inside the contact):")
+    for finish in finishes:
+        cells = [f"{v['place']} {v['force_n']:g} N {v['relief_to_noise']:.2f}" for v in visibility
+                 if v["finish"] == finish]
+        print(f"  {finish:<10} " + "  ".join(cells))
+    print(f"wrote {path} ({len(finishes)} finishes, {sheet.shape[1]}x{sheet.shape[0]} px) and finishes.csv")
 
 
 def main(args: argparse.Namespace) -> None:

@@ -45,8 +45,8 @@ def test_contact_sheet_lays_out_labelled_views() -> None:
 
 def test_finish_sheet_has_a_row_per_finish_and_the_rough_one_shows_detail() -> None:
     sensor = TactileSensor()
-    sheet = gallery.finish_sheet(sensor, ["glaze", "cast"], [2.0, 8.0], seed=0)
-    again = gallery.finish_sheet(sensor, ["glaze", "cast"], [2.0, 8.0], seed=0)
+    sheet, visibility = gallery.finish_sheet(sensor, ["glaze", "cast"], [2.0, 8.0], seed=0)
+    again, _ = gallery.finish_sheet(sensor, ["glaze", "cast"], [2.0, 8.0], seed=0)
     assert sheet.shape == (gallery.LABEL_HEIGHT_PX + 2 * 160, gallery.FINISH_LABEL_WIDTH_PX + 4 * 120, 3)
     assert sheet.tobytes() == again.tobytes()
 
@@ -57,3 +57,5 @@ def test_finish_sheet_has_a_row_per_finish_and_the_rough_one_shows_detail() -> N
         return float((tile - cv2.GaussianBlur(tile, (0, 0), 2.0)).std())
 
     assert detail(1, 1) > 1.2 * detail(0, 1)  # cast iron against glaze, flat face at 8 N
+    shown = {(v["finish"], v["place"], v["force_n"]): v["relief_to_noise"] for v in visibility}
+    assert len(shown) == 8 and shown["glaze", "flat", 8.0] < 0.05 < 0.3 < shown["cast", "flat", 8.0]
