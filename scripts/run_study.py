@@ -191,6 +191,7 @@ def recorded_seconds(bag: Path) -> float:
 
 def evaluate(args, settings, collection, materials, bags: list[Path], world: dict, stages: dict) -> Path:
     """Stages 2 and 3: run the folds (resumable under --work-dir) and write the report."""
+    from vamat_cell.collection import object_finishes
     from vamat_cell.core.code_digest import module_digest
     from vamat_cell.study_collection import world_parameters
     from vamat_classify.study_report import write_study_report
@@ -228,6 +229,7 @@ def evaluate(args, settings, collection, materials, bags: list[Path], world: dic
         world=world_parameters(collection, materials) | world,
         stages=stages,
         collection=collection.settings(),
+        finishes=object_finishes(args.object_set, sorted(materials)),
     )
     logging.info(
         "report written in %.1f s; stage times (s): %s",

@@ -18,7 +18,7 @@ from classify_synth import AUDIO_RATE_HZ, synthetic_clip, synthetic_image
 from vamat_classify import study_run
 from vamat_classify.core.dataset import MODALITIES, ModalityDataset
 from vamat_classify.study_report import SECTIONS, write_study_report
-from vamat_classify.study_results import SUMMARY_COLUMNS
+from vamat_classify.study_results import SUMMARY_COLUMNS, group_confusion
 from vamat_classify.study_run import FoldStore, StudySettings, TaskKey, make_splits, run_study_folds, tasks
 from vamat_sensors.core.scene_object import MATERIALS
 
@@ -70,6 +70,7 @@ def run(root: Path, datasets: dict[str, ModalityDataset], settings: StudySetting
         },
         stages={"folds": 1.0},
         collection={"objects": sorted(set(datasets["vision"].object_ids))},
+        finishes={o: "rough" if o.endswith("_0") else "smooth" for o in datasets["touch"].object_ids},
     )
 
 
@@ -93,8 +94,24 @@ def test_report_holds_every_table_with_intervals(finished: tuple[Path, dict]) ->
         "confusion_by_object_resnet18.png",
         "confusion_by_sample_baseline.png",
         "curves_by_object.png",
+        "touch_by_finish.png",
     ):
         assert (root / "report" / figure).stat().st_size > 1000 and f"]({figure})" in report
+
+
+def test_touch_by_finish_counts_every_unseen_touch_sample_once(finished: tuple[Path, dict]) -> None:
+    root, datasets = finished
+    finishes = {o: "rough" if o.endswith("_0") else "smooth" for o in datasets["touch"].object_ids}
+    store = FoldStore(root / "folds")
+    matrix = group_confusion(store, SETTINGS, ("by_object", "random", "touch", "baseline"), finishes,
+                             ["rough", "smooth"], len(MATERIALS))
+    random_touch = np.array(datasets["touch"].strategies) == "random"
+    assert matrix.shape == (2, len(MATERIALS)) and matrix.sum() == random_touch.sum()
+    rough = sum(1 for o, s in zip(datasets["touch"].object_ids, datasets["touch"].strategies, strict=True)
+                if s == "random" and o.endswith("_0"))
+    assert matrix[0].sum() == rough
+    report = (root / "report" / "report.md").read_text()
+    assert "## Touch by surface finish (unseen objects)" in report and "| rough | 6 |" in report
 
 
 def test_summary_has_a_row_per_result_and_per_paired_difference(finished: tuple[Path, dict]) -> None:

@@ -39,6 +39,14 @@ def object_materials(object_set: str, objects_per_material: int = 0) -> dict[str
     return subset
 
 
+def object_finishes(object_set: str, objects: Sequence[str]) -> dict[str, str]:
+    """Return the surface finish of each of ``objects``: the world's truth, which only reports may read."""
+    from vamat_sensors.core.object_library import load_object_set
+
+    items = load_object_set(object_set)
+    return {object_id: items[object_id].surface.kind for object_id in objects}
+
+
 def episode_settings(
     object_set: str, objects: Sequence[str], strategies: Sequence[str], seed: int
 ) -> tuple[str, ...]:

@@ -25,6 +25,7 @@ from vamat_classify.study_results import (
     Result,
     collect_results,
     find,
+    group_confusion,
     paired_differences,
     plain,
     summary_rows,
@@ -391,6 +392,62 @@ def discussion(
     ]
 
 
+def finish_section(
+    results: Sequence[Result],
+    store: FoldStore,
+    settings: StudySettings,
+    finishes: Mapping[str, str],
+    output: Path,
+) -> list[str]:
+    """Touch of unseen objects by the objects' surface finish: what the tactile sensor felt of each."""
+    protocol, modality = "by_object", "touch"
+    if protocol not in settings.protocols:
+        return []
+    names = sorted(set(finishes.values()))
+    models = (BASELINE, settings.backbones[0])
+    rows = []
+    for name in names:
+        members = [o for o, finish in finishes.items() if finish == name]
+        row = [name, str(len(members))]
+        for model in models:
+            for strategy in settings.strategies:
+                counts = find(results, protocol, strategy, modality, model).per_object
+                correct = sum(counts.get(o, (0, 0))[0] for o in members)
+                seen = sum(counts.get(o, (0, 0))[1] for o in members)
+                row.append(f"{pct(correct / seen)} ({seen})" if seen else "-")
+        rows.append(row)
+    panels = [
+        [
+            (
+                f"{strategy} {model}",
+                group_confusion(
+                    store, settings, (protocol, strategy, modality, model), finishes, names, len(MATERIALS)
+                ),
+            )
+            for strategy in settings.strategies
+        ]
+        for model in models
+    ]
+    name = "touch_by_finish.png"
+    plot_confusion_grid(
+        panels, MATERIALS, f"touch, {PROTOCOL_NAMES[protocol]}", output / name, rows=("surface finish", names)
+    )
+    header = [
+        "finish",
+        "objects",
+        *(f"{model} {strategy}" for model in models for strategy in settings.strategies),
+    ]
+    return [
+        "## Touch by surface finish (unseen objects)",
+        "The finish is the simulated world's ground truth, which no classifier sees: what the tactile "
+        "sensor can feel of an object is its relief, and the finishes differ in it (glaze, polished "
+        "steel, enamel and moulded plastic are smooth; wood grain, cast iron, bisque, textured plastic "
+        "and brushed steel are not). Accuracy % of single touch samples (samples), summed over folds.",
+        markdown_table(header, rows),
+        f"![touch by finish]({name})",
+    ]
+
+
 def world_section(
     world: dict, stages: Mapping[str, float], collection: dict, settings: StudySettings
 ) -> list[str]:
@@ -427,8 +484,12 @@ def write_study_report(
     world: dict,
     stages: Mapping[str, float],
     collection: dict,
+    finishes: Mapping[str, str] | None = None,
 ) -> Path:
-    """Aggregate the finished folds and write the report, its figures and its data into ``output``."""
+    """Aggregate the finished folds and write the report, its figures and its data into ``output``.
+
+    ``finishes`` (object -> surface finish, from the simulated world) adds touch by finish.
+    """
     output.mkdir(parents=True, exist_ok=True)
     results = collect_results(store, settings, len(MATERIALS))
     differences = paired_differences(results, settings)
@@ -450,6 +511,7 @@ def write_study_report(
         *voting_tables(results, settings),
         *baseline_table(results, settings),
         *figures(results, differences, settings, output),
+        *(finish_section(results, store, settings, finishes, output) if finishes else []),
         *discussion(differences, results, settings),
         *world_section(world, stages, collection, settings),
     ]

@@ -11,7 +11,7 @@ an interval and a sign-flip permutation test. ``summary_rows`` flattens it all i
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -145,6 +145,31 @@ def aggregate(
         BOOTSTRAP_RESAMPLES,
     )
     return result
+
+
+def group_confusion(
+    store: FoldStore,
+    settings: StudySettings,
+    key: tuple[str, str, str, str],
+    groups: Mapping[str, str],
+    group_names: Sequence[str],
+    n_classes: int,
+) -> np.ndarray:
+    """Return a groups x classes matrix: how one model's test samples of each object group were predicted.
+
+    ``key`` is (protocol, strategy, modality, model); ``groups`` maps an object to its group (a
+    property of the world no classifier sees, such as its surface finish), summed over folds.
+    """
+    protocol, strategy, modality, model = key
+    counts = np.zeros((len(group_names), n_classes), np.int64)
+    for fold in range(settings.folds):
+        arrays, info = store.load(TaskKey(protocol, strategy, fold, modality, model))
+        probabilities = arrays["test_probabilities"]
+        if not len(probabilities):
+            continue
+        for object_id, predicted in zip(info["test"]["objects"], probabilities.argmax(1), strict=True):
+            counts[group_names.index(groups[object_id]), predicted] += 1
+    return counts
 
 
 def find(results: Sequence[Result], protocol: str, strategy: str, modality: str, model: str) -> Result | None:

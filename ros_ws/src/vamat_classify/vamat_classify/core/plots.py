@@ -49,13 +49,15 @@ def plot_learning_curves(history: Sequence[dict], title: str, path: Path) -> Pat
     return save(figure, path, dpi=100)
 
 
-def draw_confusion(axis: plt.Axes, matrix: np.ndarray, labels: Sequence[str], title: str) -> plt.Axes:
-    """Draw a confusion matrix with counts in the cells (rows true, columns predicted)."""
+def draw_confusion(axis: plt.Axes, matrix: np.ndarray, labels: Sequence[str], title: str,
+                   rows: tuple[str, Sequence[str]] | None = None) -> plt.Axes:
+    """Draw a confusion matrix with counts in the cells: rows the true class, or ``rows`` (name, labels)."""
     image = axis.imshow(matrix, cmap="Blues")
+    row_name, row_labels = rows or ("true", labels)
     axis.set_xticks(range(len(labels)), labels, rotation=45, ha="right")
-    axis.set_yticks(range(len(labels)), labels)
+    axis.set_yticks(range(matrix.shape[0]), row_labels)
     axis.set_xlabel("predicted")
-    axis.set_ylabel("true")
+    axis.set_ylabel(row_name)
     axis.set_title(title)
     for (i, j), count in np.ndenumerate(matrix):
         axis.text(j, i, str(count), ha="center", va="center",
@@ -71,13 +73,15 @@ def plot_confusion_matrix(matrix: np.ndarray, labels: Sequence[str], title: str,
 
 
 def plot_confusion_grid(panels: Sequence[Sequence[tuple[str, np.ndarray]]], labels: Sequence[str], title: str,
-                        path: Path) -> Path:
-    """Plot rows of (title, confusion matrix) panels in one figure."""
-    rows, columns = len(panels), max(len(row) for row in panels)
-    figure, axes = plt.subplots(rows, columns, figsize=(3.6 * columns, 3.4 * rows), squeeze=False)
+                        path: Path, rows: tuple[str, Sequence[str]] | None = None) -> Path:
+    """Plot rows of (title, confusion matrix) panels in one figure; ``rows`` as in ``draw_confusion``."""
+    figure_rows, columns = len(panels), max(len(row) for row in panels)
+    height = 3.4 if rows is None else 1.2 + 0.3 * len(rows[1])
+    figure, axes = plt.subplots(figure_rows, columns, figsize=(3.6 * columns, height * figure_rows),
+                                squeeze=False)
     for axis_row, row in zip(axes, panels, strict=True):
         for axis, (name, matrix) in zip(axis_row, row, strict=False):
-            draw_confusion(axis, matrix, labels, name)
+            draw_confusion(axis, matrix, labels, name, rows)
     figure.suptitle(title)
     return save(figure, path, dpi=70)
 
