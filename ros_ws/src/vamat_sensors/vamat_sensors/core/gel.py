@@ -154,4 +154,3 @@ def press(height_m: np.ndarray, force_n: float, config: GelConfig,
                              sigmaY=config.smoothing_sigma_m / pixel_h, borderType=cv2.BORDER_REPLICATE)
     pressure = indentation * np.float32(config.spring_rate_pa_per_m)
     return GelPress(np.maximum(indentation, skirt), indentation > 0, pressure, depth, applied_n)
-
