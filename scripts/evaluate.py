@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Evaluate trained vamat classifiers and the fusion MLP on recorded bags, as the seed's Tables 2-6.
+"""Evaluate trained vamat classifiers and the fusion MLP on recorded bags, as the paper's Tables 2-6.
 
     python3 scripts/evaluate.py --bag bags/run1 --checkpoint runs/train/r1/*/checkpoint.pt
 
@@ -41,12 +41,12 @@ def get_args_parser() -> argparse.ArgumentParser:
 
 
 def tables(results: list, strategies: list[str]) -> str:
-    """Render the seed's Tables 2-6 from the evaluations."""
+    """Render the paper's Tables 2-6 from the evaluations."""
     from vamat_classify.core.dataset import MODALITIES
     from vamat_classify.core.evaluation import markdown_table, percent
 
     def find(name: str, strategy: str, backbone: str | None = None):
-        """Prefer a model trained on the evaluated strategy, then ResNet-18 (the seed's)."""
+        """Prefer a model trained on the evaluated strategy, then ResNet-18 (the paper's)."""
         hits = [r for r in results if r.name == name and r.strategy == strategy
                 and (backbone is None or r.backbone == backbone)]
         hits.sort(key=lambda r: (r.trained_on != strategy, r.backbone != "resnet18"))

@@ -59,7 +59,7 @@ def get_args_parser() -> argparse.ArgumentParser:
     job.add_argument("--epochs", type=int, default=None,
                      help="training epochs per modality (default: 12, --quick: 3)")
     job.add_argument("--input-size", default="cpu", choices=["cpu", "224"],
-                     help="classifier input: cpu (112 px, 64 mel bands) or the seed's 224")
+                     help="classifier input: cpu (112 px, 64 mel bands) or the paper's 224")
     job.add_argument("--models-dir", type=Path, default=Path("models"),
                      help="where trained models are kept and looked up (default: models/)")
     job.add_argument("--retrain", action="store_true", help="train new models even if matching ones exist")

@@ -4,7 +4,7 @@
     python3 scripts/train.py --bag bags/run1 --modality vision touch audio --fusion
     python3 scripts/train.py --bag bags/run1 --modality touch --input-size cpu --epochs 5
 
-Every modality uses the seed's recipe (vision: Adam 1e-4, StepLR 7/0.1, augmentation; touch:
+Every modality uses the paper's recipe (vision: Adam 1e-4, StepLR 7/0.1, augmentation; touch:
 SGD 1e-3 momentum 0.9, weighted sampler, early stopping; audio: log-Mel with masking). All
 modalities share one split by object (stratified grouped k-fold), so test objects are unseen.
 Writes under runs/train/<run>/: config.json, <modality>/{checkpoint.pt, curves.csv, curves.png,
@@ -45,7 +45,7 @@ def get_args_parser() -> argparse.ArgumentParser:
         "--input-size",
         default="224",
         choices=["224", "cpu"],
-        help="224: the seed's 256 -> centre crop 224; cpu: 128 -> 112 (and 64 mel bands)",
+        help="224: the paper's 256 -> centre crop 224; cpu: 128 -> 112 (and 64 mel bands)",
     )
     parser.add_argument(
         "--strategy",

@@ -1,8 +1,8 @@
 """Benchmark: training time per epoch and inference time per sample of every backbone.
 
-At the seed's input (224) and the CPU size (112), as ratios to ResNet-18 at 224 measured in
-the same run, with the ResNet-18 epoch time set beside the seed's Table 3 (NVIDIA T4). An
-epoch is the training share of the seed's attention set: 80 % of 252 samples. Runs on CUDA
+At the paper's input (224) and the CPU size (112), as ratios to ResNet-18 at 224 measured in
+the same run, with the ResNet-18 epoch time set beside the paper's Table 3 (NVIDIA T4). An
+epoch is the training share of the paper's attention set: 80 % of 252 samples. Runs on CUDA
 when available (VAMAT_BENCH_DEVICE overrides).
 """
 
@@ -15,7 +15,7 @@ import torch
 from vamat_classify.core.models import BACKBONES, MaterialNet
 
 EPOCH_SAMPLES = int(0.8 * 252)
-SEED_RESNET18_TRAIN_S = {"vision": 1401, "touch": 649, "audio": 2587}  # Table 3, attention
+PAPER_RESNET18_TRAIN_S = {"vision": 1401, "touch": 649, "audio": 2587}  # Table 3, attention
 SIZES = {"224": 224, "cpu": 112}
 
 
@@ -90,8 +90,8 @@ def test_backbone_training_and_inference_times() -> None:
     for (backbone, size), (train_s, infer_s) in results.items():
         lines.append(f"| {backbone} | {side_label(size)} | {train_s:.2f} | {train_s / base_train:.2f} | "
                      f"{1000 * infer_s:.2f} | {infer_s / base_infer:.2f} |")
-    lines.append("ResNet-18 224 vs the seed's Table 3 (T4, whole training, attention): "
+    lines.append("ResNet-18 224 vs the paper's Table 3 (T4, whole training, attention): "
                  + ", ".join(f"{m} {t} s = {t / base_train:.0f} of our epochs" for m, t in
-                             SEED_RESNET18_TRAIN_S.items()))
+                             PAPER_RESNET18_TRAIN_S.items()))
     print("\n" + "\n".join(lines))
     assert all(t > 0 and i > 0 for t, i in results.values())

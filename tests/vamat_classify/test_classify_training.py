@@ -41,7 +41,7 @@ def vision(bag: Path) -> ModalityDataset:
 
 def test_vision_beats_chance_on_unseen_objects_and_repeats(vision: ModalityDataset) -> None:
     split = split_by_object(object_materials([vision]), n_splits=3, seed=0)
-    config = recipe("vision", epochs=3, batch_size=8, lr=1e-3, seed=4)  # short: 10x the seed's lr
+    config = recipe("vision", epochs=3, batch_size=8, lr=1e-3, seed=4)  # short: 10x the paper's lr
     runs = [train_classifier(vision, split, config, tiny_preprocess("vision")) for _ in range(2)]
     metrics = runs[0].payload["metrics"]
     assert metrics["samples"]["test"] == 18

@@ -14,7 +14,7 @@ attention:
     min_saliency_fraction: 0.05        # NMS stops below this fraction of the view's peak
     mask_erosion_px: 2                 # salient pixels this far inside the silhouette, px
     merge_distance_m: 0.004            # interest points closer than this are fused, m
-    projection: perspective            # perspective | orthographic (the seed's reading)
+    projection: perspective            # perspective | orthographic (the paper's reading)
     weights: ssim                      # ssim | equal
     ssim_iterations: 3                 # refinements of the SSIM reference map
     curvature_source: mesh             # mesh (Lee et al. on the model) | depth (depth-image curvature)

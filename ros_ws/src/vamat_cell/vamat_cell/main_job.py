@@ -46,7 +46,7 @@ class JobConfig:
     objects_per_material: int = 0  # > 0: use only this many objects of each material (quick runs)
     epochs: int = 12  # training epochs per modality classifier
     fusion_epochs: int = 60  # epochs of the fusion MLP
-    input_size: str = "cpu"  # "cpu" (112 px, 64 mel bands) or "224" (the seed's input size)
+    input_size: str = "cpu"  # "cpu" (112 px, 64 mel bands) or "224" (the paper's input size)
     models_dir: Path = Path("models")  # trained models, one folder per split and training setting
     retrain: bool = False  # train again even when matching models exist
     strategies: tuple[str, ...] = ("attention", "random")

@@ -45,9 +45,9 @@ class FeatureConfig:
     gabor_sigma_px: float = 2.0  # Gaussian envelope standard deviation
     gabor_wavelength_px: float = 7.0  # carrier wavelength
     gabor_aspect: float = 0.5  # envelope aspect ratio (elongated along the bar)
-    contrast_window_px: int = 80  # the seed's 80x80 luminance-variance window (GBVS: 0.1 x rows)
-    entropy_window_px: int = 9  # the seed's 9x9 entropy neighbourhood
-    entropy_median_px: int = 5  # median filter applied first (the seed does not give its size)
+    contrast_window_px: int = 80  # the paper's 80x80 luminance-variance window (GBVS: 0.1 x rows)
+    entropy_window_px: int = 9  # the paper's 9x9 entropy neighbourhood
+    entropy_median_px: int = 5  # median filter applied first (the paper does not give its size)
     entropy_bins: int = 32  # grey-level bins of the local histogram (81 samples per window)
 
     def __post_init__(self) -> None:

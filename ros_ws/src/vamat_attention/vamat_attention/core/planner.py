@@ -67,7 +67,7 @@ class PlannerConfig:
     min_saliency_fraction: float = 0.05  # NMS stops below this fraction of the view's peak
     mask_erosion_px: int = 2  # salient pixels must lie this far inside the object's silhouette
     merge_distance_m: float = 0.004  # interest points closer than this are fused
-    projection: str = "perspective"  # "perspective" or "orthographic" (the seed's reading)
+    projection: str = "perspective"  # "perspective" or "orthographic" (the paper's reading)
     weights: str = "ssim"  # "ssim" or "equal"
     curvature_source: str = "mesh"  # "mesh" or "depth" (what a real sensor without a model has)
     ssim_iterations: int = 3  # refinements of the SSIM reference map

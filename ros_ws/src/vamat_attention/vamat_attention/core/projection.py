@@ -43,7 +43,7 @@ def project_pixels(mesh: trimesh.Trimesh, pixels_rc: np.ndarray, saliency: np.nd
     """Cast each salient pixel's ray against the mesh; return the hits (misses are dropped).
 
     ``projection`` is "perspective" (the ray through the pixel from the camera centre, exact for
-    the pinhole captures) or "orthographic" (the seed's reading: rays parallel to the optical
+    the pinhole captures) or "orthographic" (the paper's reading: rays parallel to the optical
     axis, see ``pixel_rays``). The normal is the hit face's normal, turned towards the ray origin
     if the mesh's winding makes it face away (on a closed outward mesh it already faces the camera).
     """

@@ -1,6 +1,6 @@
 """Itti-Koch-Niebur multiscale machinery: Gaussian pyramid, centre-surround, normalisation N(.).
 
-Reading taken of the seed (section 3.2.1): it says "eight levels" with centres 2, 3, 4 compared
+Reading taken of the paper (section 3.2.1): it says "eight levels" with centres 2, 3, 4 compared
 with surrounds 5, 6, 7 "respectively", i.e. a pyramid of levels 0-7 and delta = 3 only (three
 centre-surround pairs, each giving an on-centre and an off-centre map: "six maps in total").
 Itti et al. (1998) use nine levels and delta in {3, 4}; ``PyramidSpec(deltas=(3, 4))`` gives that.
@@ -26,8 +26,8 @@ LOCAL_MAXIMA_THRESHOLD = 0.1
 class PyramidSpec:
     """Which pyramid levels are compared as centre and surround."""
 
-    centre_levels: tuple[int, ...] = (2, 3, 4)  # c, Itti and the seed
-    deltas: tuple[int, ...] = (3,)  # s = c + delta; the seed's reading (Itti: (3, 4))
+    centre_levels: tuple[int, ...] = (2, 3, 4)  # c, Itti and the paper
+    deltas: tuple[int, ...] = (3,)  # s = c + delta; the paper's reading (Itti: (3, 4))
 
     def __post_init__(self) -> None:
         if not self.centre_levels or not self.deltas:
@@ -83,7 +83,7 @@ def centre_surround(pyramid: list[np.ndarray], spec: PyramidSpec,
 def on_off_centre_surround(pyramid: list[np.ndarray], spec: PyramidSpec) -> list[np.ndarray]:
     """Return the on-centre (increase) and off-centre (decrease) maps of every pair.
 
-    This is the seed's "two contrast maps (one for intensity increase and one for decrease)".
+    This is the paper's "two contrast maps (one for intensity increase and one for decrease)".
     """
     on = centre_surround(pyramid, spec, lambda c, s: np.maximum(c - s, 0.0))
     off = centre_surround(pyramid, spec, lambda c, s: np.maximum(s - c, 0.0))

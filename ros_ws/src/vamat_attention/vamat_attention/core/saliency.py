@@ -12,7 +12,7 @@ from vamat_attention.core.feature_maps import FeatureConfig
 from vamat_attention.core.pyramid import normalise
 from vamat_attention.core.symmetry import SymmetryConfig, symmetry_map
 
-#: The conspicuity maps in the order of the seed's section 3.2.1.
+#: The conspicuity maps in the order of the paper's section 3.2.1.
 FEATURE_NAMES = ("intensity", "colour", "orientation", "contrast", "curvature", "entropy", "dkl", "symmetry")
 
 

@@ -1,10 +1,10 @@
 """Symmetry conspicuity: Loy and Zelinsky's fast radial symmetry transform (FRST, PAMI 2003).
 
-The seed's reference [32] for "bilateral and radial symmetric points" cannot be identified; FRST
+The paper's reference [32] for "bilateral and radial symmetric points" cannot be identified; FRST
 is the published detector chosen here. With alpha = 1 (its least strict radial setting) it also
 responds on the axis between pairs of parallel opposing edges, i.e. to bilateral symmetry, and
 with both gradient polarities (dark and bright centres) counted. The transform map, bright on
-dark as the seed describes, then goes through the centre-surround path like the other features.
+dark as the paper describes, then goes through the centre-surround path like the other features.
 """
 
 from __future__ import annotations

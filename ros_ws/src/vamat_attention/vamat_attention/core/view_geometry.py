@@ -36,7 +36,7 @@ def pixel_rays(pixels_rc: np.ndarray, camera_matrix: np.ndarray, pose: np.ndarra
     """Return ray origins and unit directions (object frame) through pixel centres (row, col).
 
     Perspective: every ray starts at the camera centre and passes through its pixel.
-    Orthographic (the seed's section 3.2.3 reading): every ray is parallel to the optical axis;
+    Orthographic (the paper's section 3.2.3 reading): every ray is parallel to the optical axis;
     the pixel's lateral offset is the one the pinhole gives on the plane through the target
     (the origin, perpendicular to the axis), so the two readings agree at the object's centre.
     """

@@ -1,4 +1,4 @@
-"""Best viewpoints by visible interest points: the seed's Algorithm 1, vectorised.
+"""Best viewpoints by visible interest points: the paper's Algorithm 1, vectorised.
 
 Candidates lie on a sphere around the object centre (azimuth 0-360, elevation -90..90 degrees,
 both ends of the elevation range included and each pole counted once). A point is visible from

@@ -1,6 +1,6 @@
 """Feature weights of the saliency map by structural similarity (SSIM).
 
-The seed computes the eight weights "based on the Structural Similarity Index method" of
+The paper computes the eight weights "based on the Structural Similarity Index method" of
 Rouhafzay et al. (2018), who set each channel's weight by its agreement with points humans
 marked as salient; neither their code nor their formula is public and vamat has no human
 fixations. The method taken, deterministic and documented:

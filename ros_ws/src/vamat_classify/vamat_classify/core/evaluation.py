@@ -1,7 +1,7 @@
-"""Classification metrics and the seed's result tables as Markdown.
+"""Classification metrics and the paper's result tables as Markdown.
 
 Confusion matrices count rows as the true material and columns as the predicted one. Tables
-follow the seed: Table 2 (accuracy per strategy and modality), Table 3 (per backbone, with
+follow the paper: Table 2 (accuracy per strategy and modality), Table 3 (per backbone, with
 training and test times), Tables 4-5 (majority voting over 1, 3, 5 samples per strategy) and
 Table 6 (voting with the fused network).
 """

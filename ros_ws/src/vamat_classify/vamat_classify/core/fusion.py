@@ -1,6 +1,6 @@
 """Feature-level fusion: train the MLP over concatenated vision, touch and audio embeddings.
 
-The seed concatenates the three backbones' features of an object and classifies them with an
+The paper concatenates the three backbones' features of an object and classifies them with an
 MLP. Training examples are sample sets of one object: each of the object's samples of every
 modality is used in turn (cyclically, after a seeded shuffle), so an object with six views,
 six touches and six strikes gives six (vision, touch, audio) triples per round. Trained on the

@@ -1,8 +1,8 @@
-"""torchvision backbones with a material head: ResNet-18 (the seed's), DenseNet-121, EfficientNet-B0.
+"""torchvision backbones with a material head: ResNet-18 (the paper's), DenseNet-121, EfficientNet-B0.
 
 ``MaterialNet.embed`` returns the backbone's pooled feature (what feature fusion concatenates),
 ``forward`` the class logits. A one-channel input (the audio log-Mel) replaces the first
-convolution, as the seed's Audio ResNet does.
+convolution, as the paper's Audio ResNet does.
 """
 
 from __future__ import annotations
@@ -100,7 +100,7 @@ def load_imagenet_weights(net: nn.Module, path: Path) -> None:
 
 
 class FusionMLP(nn.Module):
-    """The seed's feature-level fusion: concatenated backbone features -> MLP -> material.
+    """The paper's feature-level fusion: concatenated backbone features -> MLP -> material.
 
     The input is standardised with the training features' mean and std, held as buffers so
     they travel in the state dict (the backbones' features differ in scale).

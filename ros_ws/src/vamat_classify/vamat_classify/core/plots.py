@@ -1,4 +1,4 @@
-"""Figures of training and evaluation: learning curves (the seed's Figures 5-10) and confusion matrices."""
+"""Figures of training and evaluation: learning curves (the paper's Figures 5-10) and confusion matrices."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Turn raw samples into network inputs: the seed's image preprocessing and log-Mel audio.
+"""Turn raw samples into network inputs: the paper's image preprocessing and log-Mel audio.
 
 Preprocessing is split in two steps so that training pays the deterministic part once:
 ``prepare`` (resize and centre-crop an image, or compute a log-Mel spectrogram) and ``finish``
@@ -18,7 +18,7 @@ from vamat_classify.core.dataset import MODALITIES, DatasetError
 
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
-#: Input sizes (resize, centre crop, mel bands): the seed's, a smaller one for CPU runs (same ratio)
+#: Input sizes (resize, centre crop, mel bands): the paper's, a smaller one for CPU runs (same ratio)
 #: and a smallest one for smoke runs of the whole pipeline.
 INPUT_SIZES: dict[str, tuple[int, int, int]] = {
     "224": (256, 224, 128), "cpu": (128, 112, 64), "64": (72, 64, 32),
@@ -151,7 +151,7 @@ class Preprocessor:
         return self._resize(torch.from_numpy(image.copy()).permute(2, 0, 1))
 
     def finish(self, prepared: torch.Tensor) -> torch.Tensor:
-        """Augment (when training, vision and audio as in the seed) and normalise one input."""
+        """Augment (when training, vision and audio as in the paper) and normalise one input."""
         if self.config.modality == "audio":
             x = (prepared - self.AUDIO_DB_OFFSET) / self.AUDIO_DB_SCALE
             return self._mask(x) if self.augment else x

@@ -2,7 +2,7 @@
 
 - **by object** (the primary one): stratified grouped k-fold over objects. A test object gives
   no sample to training, so the accuracy measures recognising the material of an unseen object.
-- **by sample** (what a random split of the samples, as the seed's likely is, measures):
+- **by sample** (what a random split of the samples, as the paper's likely is, measures):
   stratified k-fold over the samples themselves, so the other samples of a test object may be
   in training; the accuracy measures recognising an object seen before, not a material.
 

@@ -1,8 +1,8 @@
 """Train a material classifier with the seed's per-modality recipes, seeded and repeatable.
 
-Recipes (section 3.3 of the seed): vision Adam 1e-4 (betas 0.9/0.999, eps 1e-8, no weight
+Recipes (section 3.3 of the paper): vision Adam 1e-4 (betas 0.9/0.999, eps 1e-8, no weight
 decay) with StepLR 7/0.1 and augmentation; touch SGD 1e-3 momentum 0.9, StepLR 7/0.1, a
-weighted random sampler and early stopping; audio time and frequency masking. The seed names no
+weighted random sampler and early stopping; audio time and frequency masking. The paper names no
 optimiser for audio: it uses the vision one. Early stopping watches the validation loss, of
 validation objects (never the test objects).
 """
@@ -66,7 +66,7 @@ class TrainConfig:
 
 
 def recipe(modality: str, **overrides: object) -> TrainConfig:
-    """Return the seed's recipe for a modality, with ``overrides`` applied."""
+    """Return the paper's recipe for a modality, with ``overrides`` applied."""
     base = {
         "vision": TrainConfig("vision", optimizer="adam", lr=1e-4, augment=True),
         "touch": TrainConfig("touch", optimizer="sgd", lr=1e-3, momentum=0.9, augment=False,

@@ -1,4 +1,4 @@
-"""Majority voting over 1, 3 and 5 samples, as the seed's Tables 4-6 evaluate it.
+"""Majority voting over 1, 3 and 5 samples, as the paper's Tables 4-6 evaluate it.
 
 For every test sample, draw random combinations of n samples of the same group (object) that
 always include the sample itself, take the majority label of their predictions and compare it
