@@ -173,9 +173,10 @@ def finish_sheet(sensor: TactileSensor, finishes: list[str], forces: list[float]
                 reading = sensor.probe(mesh, surface, *at)
                 relief = reading.image.astype(np.float32) - sensor.probe(mesh, plain_surface, *at).image
                 levels = float(relief[reading.contact_mask].std()) if reading.contact else 0.0
+                noise = sensor.config.shading.noise_std
                 visibility.append({"finish": finish, "place": place, "force_n": force,
                                    "relief_levels": round(levels, 3),
-                                   "relief_to_noise": round(levels / sensor.config.shading.noise_std, 3)})
+                                   "relief_to_noise": round(levels / noise, 3) if noise > 0 else None})
                 tiles.append(reading.image)
         rows.append(np.hstack(tiles))
         if progress is not None:
