@@ -57,7 +57,7 @@ PARAMETERS: dict[str, tuple[object, str]] = {
     "min_saliency_fraction": (0.05, "NMS stops below this fraction of a view's peak saliency"),
     "mask_erosion_px": (2, "salient pixels lie at least this far inside the object's silhouette, px"),
     "merge_distance_m": (0.004, "interest points from different views closer than this are fused, m"),
-    "projection": ("perspective", "pixel to surface rays: perspective or orthographic (the seed's reading)"),
+    "projection": ("perspective", "pixel to surface rays: perspective or orthographic (the paper's reading)"),
     "weights": ("ssim", "feature weights: ssim (structural similarity) or equal"),
     "ssim_iterations": (3, "refinements of the SSIM reference map"),
     "curvature_source": ("mesh", "curvature map from the object mesh (Lee et al.) or from the depth image"),

@@ -21,7 +21,7 @@ import trimesh
 from vamat_sensors.core.household_shapes import GENERATORS, generate_shape
 from vamat_sensors.core.materials import draw_material_model
 from vamat_sensors.core.scene_object import MATERIALS, SceneObject
-from vamat_sensors.core.shape_parts import Shape
+from vamat_sensors.core.shape_parts import Shape, ShapeError
 
 LOG = logging.getLogger(__name__)
 
@@ -47,13 +47,15 @@ CATEGORY_PRIORS: dict[str, dict[str, float]] = {
 
 #: Stream number of the shape within an object's seed entropy (materials use 1-3).
 SHAPE_STREAM = 0
+#: Draws of a shape before its object is given up.
+SHAPE_ATTEMPTS = 5
 
 
 @dataclass(frozen=True)
 class GeneratedSetSpec:
     """What defines a generated object set."""
 
-    prefix: str  # object ids are f"{prefix}_{index:03d}"
+    prefix: str  # object ids are f"{prefix}_{index:03d}" (more digits from 1,000 objects on)
     seed: int  # the one seed of the set
     counts: dict[str, int]  # number of objects per material
     texture_size: int = 128  # side of the texture images, pixels
@@ -77,6 +79,24 @@ def allocate(count: int, weights: dict[str, float]) -> list[str]:
     order = np.argsort(-(exact - whole), kind="stable")
     whole[order[: count - int(whole.sum())]] += 1
     return [name for name, n in zip(names, whole, strict=True) for _ in range(int(n))]
+
+
+def counts_in_shares(size: int, shares: dict[str, int]) -> dict[str, int]:
+    """Split ``size`` objects over materials in the proportions of ``shares`` (largest remainder).
+
+    How a pool of any size keeps the material shares of a reference set such as study63.
+    """
+    if size < 0:
+        raise ValueError(f"a set's size must not be negative, got {size}")
+    if not any(shares.values()):
+        raise ValueError(f"material shares must not all be zero: {shares}")
+    drawn = allocate(size, {material: float(n) for material, n in shares.items()})
+    return {material: drawn.count(material) for material in shares}
+
+
+def object_id(prefix: str, index: int, size: int) -> str:
+    """Return the id of object ``index`` of a set of ``size``: zero-padded to at least 3 digits."""
+    return f"{prefix}_{index:0{max(3, len(str(size - 1)))}d}"
 
 
 def plan_set(spec: GeneratedSetSpec) -> list[tuple[str, str]]:
@@ -123,6 +143,21 @@ class MeshCache:
         partial.replace(path)  # atomic: concurrent nodes never read a half-written file
 
 
+def draw_shape(category: str, entropy: tuple[int, ...]) -> Shape:
+    """Draw an object's shape; a draw the mesh booleans cannot close is redrawn from the next stream.
+
+    About one draw in a thousand fails (a fork's tines that touch); the redraw keeps the set's
+    plan and every other object as they are. The first draw uses ``(*entropy, SHAPE_STREAM)``.
+    """
+    for attempt in range(SHAPE_ATTEMPTS):
+        stream = [*entropy, SHAPE_STREAM] + ([attempt] if attempt else [])
+        try:
+            return generate_shape(category, np.random.default_rng(np.random.SeedSequence(stream)))
+        except ShapeError as error:
+            LOG.debug("redrawing the %s of %s: %s", category, entropy, error)
+    raise ShapeError(f"no closed {category} in {SHAPE_ATTEMPTS} draws from {entropy}")
+
+
 def generate_object(object_id: str, name_index: int, material: str, category: str,
                     entropy: tuple[int, ...], texture_size: int = 128,
                     cache: MeshCache | None = None) -> SceneObject:
@@ -131,8 +166,7 @@ def generate_object(object_id: str, name_index: int, material: str, category: st
         raise KeyError(f"unknown category {category!r}; known: {sorted(GENERATORS)}")
     shape = cache.get(category, entropy) if cache else None
     if shape is None:
-        rng = np.random.default_rng(np.random.SeedSequence([*entropy, SHAPE_STREAM]))
-        shape = generate_shape(category, rng)
+        shape = draw_shape(category, entropy)
         if cache:
             cache.put(category, entropy, shape)
     physical, appearance, surface = draw_material_model(material, entropy, texture_size)
@@ -151,9 +185,10 @@ def generate_object(object_id: str, name_index: int, material: str, category: st
 def generate_set(spec: GeneratedSetSpec, cache: MeshCache | None = None) -> dict[str, SceneObject]:
     """Generate every object of a set, keyed by id in id order."""
     spec.validate()
+    plan = plan_set(spec)
     objects = {}
-    for index, (material, category) in enumerate(plan_set(spec)):
-        object_id = f"{spec.prefix}_{index:03d}"
-        objects[object_id] = generate_object(object_id, index, material, category, (spec.seed, index),
-                                             spec.texture_size, cache)
+    for index, (material, category) in enumerate(plan):
+        key = object_id(spec.prefix, index, len(plan))
+        objects[key] = generate_object(key, index, material, category, (spec.seed, index),
+                                       spec.texture_size, cache)
     return objects

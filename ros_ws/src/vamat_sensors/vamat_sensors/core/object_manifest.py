@@ -4,7 +4,8 @@ A manifest::
 
     name: kitchen
     seed: 7                       # seeds the appearance and physics of the external objects
-    generated: {set: study63}     # include a packaged set, or {prefix: x, seed: 1, counts: {...}}
+    generated: {set: study63}     # include a packaged set, or {prefix: x, seed: 1, counts: {...}},
+                                  # or {prefix: x, seed: 1, size: 1000, shares_of: study63}
     objects:
       - mesh: package://pybullet_data/objects/mug.urdf   # OBJ, STL, PLY, GLB or a URDF
         material: ceramic
@@ -35,7 +36,7 @@ import trimesh
 import yaml
 
 from vamat_sensors.core.materials import draw_material_model
-from vamat_sensors.core.object_generator import GeneratedSetSpec, MeshCache, generate_set
+from vamat_sensors.core.object_generator import GeneratedSetSpec, MeshCache, counts_in_shares, generate_set
 from vamat_sensors.core.scene_object import MATERIALS, SceneObject
 
 LOG = logging.getLogger(__name__)
@@ -217,6 +218,20 @@ def external_object(entry: dict[str, Any], set_name: str, seed: int, base_dir: P
                        physical=physical, appearance=appearance, surface=surface, repairs=repairs)
 
 
+def generated_counts(generated: dict[str, Any], resolve_set: Callable[[str], Path]) -> dict[str, int]:
+    """Return the objects per material of a generated set: its ``counts``, or ``size`` objects in the
+    material shares of the set named by ``shares_of`` (read from that manifest, never generated)."""
+    if "size" not in generated:
+        return {str(k): int(v) for k, v in dict(generated.get("counts", {})).items()}
+    if "counts" in generated or "shares_of" not in generated:
+        raise ValueError("'size' goes with 'shares_of' (a set whose counts give the shares), not 'counts'")
+    reference = yaml.safe_load(resolve_set(str(generated["shares_of"])).read_text())
+    shares = (reference.get("generated") or {}).get("counts") if isinstance(reference, dict) else None
+    if not isinstance(shares, dict):
+        raise ValueError(f"shares_of: {generated['shares_of']!r} is not a generated set with counts")
+    return counts_in_shares(int(generated["size"]), {str(k): int(v) for k, v in shares.items()})
+
+
 def load_manifest(path: Path, resolve_set: Callable[[str], Path], cache: MeshCache | None = None,
                   _including: tuple[Path, ...] = ()) -> dict[str, SceneObject]:
     """Load every object of a manifest, keyed by id; ``resolve_set`` maps set names to manifests."""
@@ -238,13 +253,13 @@ def load_manifest(path: Path, resolve_set: Callable[[str], Path], cache: MeshCac
         objects.update(load_manifest(resolve_set(str(generated["set"])), resolve_set, cache,
                                      (*_including, path)))
     elif isinstance(generated, dict):
-        spec = GeneratedSetSpec(prefix=str(generated.get("prefix", set_name)),
-                                seed=int(generated.get("seed", seed)),
-                                counts={str(k): int(v) for k, v in dict(generated.get("counts", {})).items()},
-                                texture_size=texture_size)
         try:
+            spec = GeneratedSetSpec(prefix=str(generated.get("prefix", set_name)),
+                                    seed=int(generated.get("seed", seed)),
+                                    counts=generated_counts(generated, resolve_set),
+                                    texture_size=texture_size)
             spec.validate()
-        except ValueError as error:
+        except (ValueError, TypeError) as error:
             raise ObjectSetError(f"{path}: generated set: {error}") from error
         objects.update(generate_set(spec, cache))
     elif generated is not None:
