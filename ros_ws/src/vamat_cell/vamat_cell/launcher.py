@@ -50,6 +50,7 @@ class LaunchOptions:
     domain_id: int | None = None  # None: claim a free private domain
     run_id: str | None = None  # None: a time stamp
     settings: tuple[str, ...] = ()  # node.param=value overrides
+    echo_nodes: bool = True  # False: node output goes to the run's logs only (a batch of runs)
 
 
 def default_config_path() -> Path:
@@ -76,10 +77,12 @@ def launch(options: LaunchOptions) -> int:
     plan = prepare(options)
     stop = threading.Event()
     with stop_on_signals(stop), claim_domain(options.domain_id) as claim:
-        return run(plan, claim.domain_id, stop, serve=options.serve)
+        return run(plan, claim.domain_id, stop, serve=options.serve, echo_nodes=options.echo_nodes)
 
 
-def run(plan: CellPlan, domain_id: int, stop: threading.Event, serve: bool = False) -> int:
+def run(
+    plan: CellPlan, domain_id: int, stop: threading.Event, serve: bool = False, echo_nodes: bool = True
+) -> int:
     """Start the plan's nodes in ``domain_id``, wait until they are up, supervise until ``stop``."""
     logs = plan.run_path / "logs"
     logs.mkdir(parents=True)
@@ -90,7 +93,8 @@ def run(plan: CellPlan, domain_id: int, stop: threading.Event, serve: bool = Fal
                                                              sort_keys=False))
     env = isolated_environment(domain_id, dds_profile=installed_config("fastdds.xml"))
     env.update(ROS_LOG_DIR=str(logs / "ros"), RCUTILS_COLORIZED_OUTPUT="0")
-    supervisor = ProcessSupervisor(env, logs, ConsoleSink(sys.stdout, colour=sys.stdout.isatty()))
+    console = ConsoleSink(sys.stdout if echo_nodes else None, colour=sys.stdout.isatty())
+    supervisor = ProcessSupervisor(env, logs, console)
     logger.info("run %s in ROS domain %d; logs in %s", plan.run_id, domain_id, logs)
     code: int | None = None
     try:

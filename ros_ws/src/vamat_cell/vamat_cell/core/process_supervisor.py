@@ -85,7 +85,7 @@ def describe_returncode(returncode: int) -> str:
 class ConsoleSink:
     """Write node output lines to one stream, ``[name]``-prefixed, one whole line at a time."""
 
-    def __init__(self, stream: TextIO, colour: bool = False) -> None:
+    def __init__(self, stream: TextIO | None, colour: bool = False) -> None:
         self._stream: TextIO | None = stream
         self._colour = colour
         self._lock = threading.Lock()
