@@ -91,9 +91,8 @@ def describe(path: Path, payload: dict) -> str:
     if payload["kind"] == "fusion":
         return (f"- {path}: fusion MLP over {', '.join(payload['modalities'])} embeddings, trained on "
                 f"{config['strategy']} samples of training objects, {test_objects} test objects")
-    start = "from ImageNet weights" if config["initialisation"] == "imagenet" else "from scratch"
-    return (f"- {path}: {config['model_id']}, {payload['backbone']} trained {start} on "
-            f"{config['strategy']} samples, {test_objects} test objects")
+    return (f"- {path}: {config['model_id']}, {payload['backbone']} trained from "
+            f"{config['initialisation']} on {config['strategy']} samples, {test_objects} test objects")
 
 
 def main(args: argparse.Namespace) -> dict:

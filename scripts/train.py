@@ -60,10 +60,11 @@ def get_args_parser() -> argparse.ArgumentParser:
     parser.add_argument("--n-splits", type=int, default=5, help="folds of the object split (test = 1 fold)")
     parser.add_argument("--fold", type=int, default=0, help="which fold tests; the next one validates")
     parser.add_argument(
-        "--imagenet-weights",
+        "--init-weights",
         type=Path,
         default=None,
-        help="local torchvision ImageNet state dict of the backbone; without: from scratch",
+        help="initial backbone weights: a prior folder of scripts/pretrain.py (its file per modality) "
+        "or one local torchvision state dict, e.g. ImageNet's; without: from scratch",
     )
     parser.add_argument("--fusion", action="store_true", help="also train the feature-fusion MLP")
     parser.add_argument("--fusion-epochs", type=int, default=60, help="epochs of the fusion MLP")
@@ -97,7 +98,7 @@ def main(args: argparse.Namespace) -> dict:
         seed=args.seed,
         n_splits=args.n_splits,
         fold=args.fold,
-        imagenet_weights=args.imagenet_weights,
+        init_weights=args.init_weights,
         fusion=args.fusion,
         fusion_epochs=args.fusion_epochs,
         device=args.device,

@@ -77,9 +77,22 @@ def sample_message(store: Any, modality: str, episode_id: str, index: int, array
         image=image, audio=audio)
 
 
+def object_info(store: Any, object_id: str, category: str, stamp_ns: int) -> Any:
+    """Build a vamat_msgs/ObjectInfo (rosbags type) with an empty mesh."""
+    t = store.types
+    mesh = t["shape_msgs/msg/Mesh"](triangles=[], vertices=[])
+    return t["vamat_msgs/msg/ObjectInfo"](header=_header(store, stamp_ns), object_id=object_id,
+                                          name=object_id, category=category, mesh=mesh, bounding_radius_m=0.1)
+
+
 def write_synthetic_bag(path: Path, *, objects_per_material: int = 3, samples_per_modality: int = 4,
-                        seed: int = 0, strategies: tuple[str, ...] = ("random",)) -> dict[str, str]:
-    """Write a bag with one episode per (object, strategy); return object id -> material."""
+                        seed: int = 0, strategies: tuple[str, ...] = ("random",),
+                        categories: tuple[str, ...] = ()) -> dict[str, str]:
+    """Write a bag with one episode per (object, strategy); return object id -> material.
+
+    With ``categories``, each object is announced on scene/object, object k of a material in
+    category ``categories[k % len(categories)]``.
+    """
     rng = np.random.default_rng(seed)
     store = vamat_typestore()
     truth: dict[str, str] = {}
@@ -87,6 +100,7 @@ def write_synthetic_bag(path: Path, *, objects_per_material: int = 3, samples_pe
         conns = {name: writer.add_connection(topic, msgtype, typestore=store) for name, topic, msgtype in (
             ("episode", "/cell/episode", "vamat_msgs/msg/EpisodeEvent"),
             ("label", "/scene/ground_truth", "vamat_msgs/msg/MaterialLabel"),
+            ("object", "/scene/object", "vamat_msgs/msg/ObjectInfo"),
             *((m, f"/cell/samples/{m}", "vamat_msgs/msg/Sample") for m in ("vision", "touch", "audio")))}
         stamp = 10**9
         for material_index, material in enumerate(MATERIALS):
@@ -96,6 +110,9 @@ def write_synthetic_bag(path: Path, *, objects_per_material: int = 3, samples_pe
                 label = store.types["vamat_msgs/msg/MaterialLabel"](
                     header=_header(store, stamp), object_id=object_id, material=material)
                 writer.write(conns["label"], stamp, store.serialize_cdr(label, label.__msgtype__))
+                if categories:
+                    info = object_info(store, object_id, categories[k % len(categories)], stamp)
+                    writer.write(conns["object"], stamp, store.serialize_cdr(info, info.__msgtype__))
                 for strategy in strategies:
                     episode_id = f"ep_{object_id}_{strategy}"
                     for event in (0, 1):

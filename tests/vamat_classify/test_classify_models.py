@@ -32,12 +32,12 @@ def test_one_batch_trains_every_backbone(backbone: str, in_channels: int) -> Non
 def test_imagenet_weights_load_from_a_local_file(tmp_path: Path) -> None:
     reference = models.resnet18(weights=None)
     torch.save(reference.state_dict(), tmp_path / "resnet18.pth")
-    model = MaterialNet("resnet18", 6, 1, imagenet_weights=tmp_path / "resnet18.pth")
+    model = MaterialNet("resnet18", 6, 1, init_weights=tmp_path / "resnet18.pth")
     expected = reference.conv1.weight.mean(dim=1, keepdim=True)
     assert torch.allclose(model.backbone.conv1.weight, expected)
     assert torch.equal(model.backbone.layer4[1].conv2.weight, reference.layer4[1].conv2.weight)
     with pytest.raises(ModelError):
-        MaterialNet("densenet121", 6, imagenet_weights=tmp_path / "resnet18.pth")
+        MaterialNet("densenet121", 6, init_weights=tmp_path / "resnet18.pth")
 
 
 def test_unknown_backbone_names_the_known_ones() -> None:

@@ -97,7 +97,7 @@ def test_train_and_evaluate_scripts_write_their_reports(bag: Path, tmp_path: Pat
     for name in ("vision", "audio"):
         assert {"checkpoint.pt", "curves.csv", "curves.png", "metrics.json"} <= {
             p.name for p in (run / name).iterdir()}
-    assert summary["initialisation"] == "from scratch" and "fusion" in summary["models"]
+    assert summary["initialisation"] == "scratch" and "fusion" in summary["models"]
     checkpoints = [str(run / m / "checkpoint.pt") for m in ("vision", "audio", "fusion")]
     metrics = evaluate_main(evaluate_args().parse_args([
         *common, "--checkpoint", *checkpoints, "--n-combinations", "2",

@@ -1,8 +1,9 @@
 """Build per-modality datasets from the cell's MCAP bags, with an on-disk cache.
 
 Every ``cell/samples/<modality>`` message becomes a sample labelled through its episode: an
-EpisodeEvent START names the episode's object, and ``scene/ground_truth`` (MaterialLabel) names
-the object's material. Only this offline path reads ground truth; no node does. Bags are read
+EpisodeEvent START names the episode's object, ``scene/ground_truth`` (MaterialLabel) names
+the object's material and ``scene/object`` (ObjectInfo) its household category, the label of
+material-free pretraining. Only this offline path reads ground truth; no node does. Bags are read
 with rosbags (no ROS install needed); vamat types are registered from the bag's own schemas,
 or from the installed .msg files when a bag lacks them.
 """
@@ -25,6 +26,8 @@ from vamat_classify.core.dataset import MODALITIES, ModalityDataset
 
 LOGGER = logging.getLogger(__name__)
 EPISODE_START = 0
+#: Bump when what ``read_bag`` extracts changes, so that older cache entries are not reused.
+CACHE_FORMAT = 2
 
 
 def vamat_typestore(bag_types: dict | None = None) -> Any:
@@ -64,6 +67,8 @@ def _topic_role(topic: str) -> str | None:
         return "episode"
     if name.endswith("/scene/ground_truth"):
         return "label"
+    if name.endswith("/scene/object"):
+        return "object"
     for modality in MODALITIES:
         if name.endswith(f"/cell/samples/{modality}"):
             return modality
@@ -74,6 +79,7 @@ def read_bag(path: Path) -> dict[str, ModalityDataset]:
     """Extract every labelled sample of a bag, per modality."""
     episodes: dict[str, str] = {}
     materials: dict[str, str] = {}
+    categories: dict[str, str] = {}
     pending: list[tuple[str, Any, np.ndarray, int]] = []
     with Reader(Path(path)) as reader:
         wanted = [c for c in reader.connections if _topic_role(c.topic)]
@@ -86,6 +92,8 @@ def read_bag(path: Path) -> dict[str, ModalityDataset]:
                     episodes[msg.episode_id] = msg.object_id
             elif role == "label":
                 materials[msg.object_id] = msg.material
+            elif role == "object":
+                categories[msg.object_id] = msg.category
             else:
                 array, rate = sample_array(msg)
                 pending.append((role, msg, array, rate))
@@ -98,7 +106,7 @@ def read_bag(path: Path) -> dict[str, ModalityDataset]:
             continue
         datasets[modality].append(array, material=materials[object_id], object_id=object_id,
                                   episode_id=msg.episode_id, strategy=msg.strategy, index=msg.index,
-                                  sample_rate_hz=rate)
+                                  sample_rate_hz=rate, category=categories.get(object_id, ""))
     if skipped:
         LOGGER.warning("%s: %d samples without a labelled episode were skipped", path, skipped)
     return datasets
@@ -120,7 +128,7 @@ def load_bags(paths: Sequence[Path], cache_dir: Path | None = None) -> dict[str,
     """Return the joined datasets of several bags, extracting each bag once into ``cache_dir``."""
     joined = {m: ModalityDataset(m) for m in MODALITIES}
     for path in paths:
-        entry = Path(cache_dir) / bag_digest(path) if cache_dir else None
+        entry = Path(cache_dir) / f"{bag_digest(path)}-v{CACHE_FORMAT}" if cache_dir else None
         if entry is not None and (entry / "complete").is_file():
             datasets = {m: ModalityDataset.load(entry, m) for m in MODALITIES}
             LOGGER.info("%s: from cache %s", path, entry)

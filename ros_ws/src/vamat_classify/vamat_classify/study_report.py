@@ -18,6 +18,7 @@ import yaml
 from vamat_classify.core.dataset import ModalityDataset
 from vamat_classify.core.evaluation import markdown_table
 from vamat_classify.core.plots import plot_confusion_grid, plot_fold_curves, plot_intervals
+from vamat_classify.core.priors import prior_info
 from vamat_classify.study_results import (
     SUMMARY_COLUMNS,
     VOTES,
@@ -26,11 +27,20 @@ from vamat_classify.study_results import (
     collect_results,
     find,
     group_confusion,
+    init_differences,
     paired_differences,
     plain,
     summary_rows,
 )
-from vamat_classify.study_run import BASELINE, FUSION, MODALITIES, FoldStore, StudySettings, StudySplits
+from vamat_classify.study_run import (
+    BASELINE,
+    FUSION,
+    MODALITIES,
+    FoldStore,
+    StudySettings,
+    StudySplits,
+    prior_model,
+)
 from vamat_sensors.core.scene_object import MATERIALS
 
 #: The paper's numbers (reference/benchmarks.md): ObjectFolder objects, ImageNet-pretrained networks,
@@ -392,6 +402,54 @@ def discussion(
     ]
 
 
+def prior_section(
+    results: Sequence[Result], differences: Sequence[Difference], settings: StudySettings
+) -> list[str]:
+    """Scratch against the pool prior: every modality and strategy, both protocols, paired."""
+    info = prior_info(Path(settings.prior))
+    source = info["source"]
+    pretrained = ", ".join(
+        f"{m} {len(e['categories'])} categories, validation accuracy {pct(e['val_accuracy'][-1])} % "
+        f"(commonest category {pct(e['chance'])} %)"
+        for m, e in info["modalities"].items()
+    )
+    rows = [
+        [
+            PROTOCOL_NAMES[d.protocol],
+            d.strategy,
+            d.modality,
+            with_interval(find(results, d.protocol, d.strategy, d.modality, d.model)),
+            with_interval(find(results, d.protocol, d.strategy, d.modality, prior_model(d.model))),
+            difference_cell(d),
+            f"{d.folds_test.p_value:.3f}",
+            f"{d.objects_test.p_value:.3f}",
+        ]
+        for d in differences
+    ]
+    return [
+        "## Scratch against the pool prior",
+        f"Each backbone also trained from the prior `{Path(settings.prior).name}`: pretrained on the object "
+        f"categories (never the materials) of {source.get('objects', '?')} objects of "
+        f"`{source.get('pool', source.get('bags'))}`, {info['settings']['epochs']} epoch(s), "
+        f"{info['settings']['samples_per_object']} sample(s) per object and modality ({pretrained}). "
+        "Accuracy % of one sample [95 % interval over folds]; prior minus scratch in points, paired over "
+        "the same folds, p of the sign-flip test over folds and over objects.",
+        markdown_table(
+            [
+                "protocol",
+                "strategy",
+                "modality",
+                "scratch",
+                "prior",
+                "prior − scratch",
+                "p (folds)",
+                "p (objects)",
+            ],
+            rows,
+        ),
+    ]
+
+
 def finish_section(
     results: Sequence[Result],
     store: FoldStore,
@@ -493,6 +551,7 @@ def write_study_report(
     output.mkdir(parents=True, exist_ok=True)
     results = collect_results(store, settings, len(MATERIALS))
     differences = paired_differences(results, settings)
+    init_diffs = init_differences(results, settings)
     counts = {
         m: {s: sum(1 for x in d.strategies if x == s) for s in settings.strategies}
         for m, d in datasets.items()
@@ -504,12 +563,20 @@ def write_study_report(
         f"(stratified grouped {settings.folds}-fold: a test object is never seen in training; this "
         f"measures recognising a material) and **by sample** (stratified {settings.folds}-fold over the "
         "samples: an object's other samples may be in training; this measures recognising an object seen "
-        "before, not a material). Every network starts from scratch (no pretrained weights exist here).",
+        "before, not a material). "
+        + (
+            f"Every network runs twice: from scratch (the tables' `{settings.backbones[0]}`) and from the "
+            f"pool prior `{Path(settings.prior).name}` (`{prior_model(settings.backbones[0])}`, compared in "
+            "*Scratch against the pool prior*)."
+            if settings.prior
+            else "Every network starts from scratch (no prior was given)."
+        ),
         *answer_section(differences, settings),
         *table_2(results, settings),
         *table_3(results, settings, datasets),
         *voting_tables(results, settings),
         *baseline_table(results, settings),
+        *(prior_section(results, init_diffs, settings) if settings.prior else []),
         *figures(results, differences, settings, output),
         *(finish_section(results, store, settings, finishes, output) if finishes else []),
         *discussion(differences, results, settings),
@@ -519,7 +586,7 @@ def write_study_report(
     with (output / "summary.csv").open("w", newline="") as stream:
         writer = csv.DictWriter(stream, fieldnames=SUMMARY_COLUMNS)
         writer.writeheader()
-        writer.writerows(summary_rows(results, differences))
+        writer.writerows(summary_rows(results, [*differences, *init_diffs]))
     (output / "split.json").write_text(json.dumps(splits.as_dict()))
     metrics = {
         "settings": settings.as_dict(),
@@ -528,7 +595,7 @@ def write_study_report(
         "stages_s": dict(stages),
         "samples": counts,
         "results": [plain(r) for r in results],
-        "differences": [plain(d) for d in differences],
+        "differences": [plain(d) for d in (*differences, *init_diffs)],
     }
     (output / "metrics.json").write_text(json.dumps(metrics, indent=1))
     return output / "report.md"

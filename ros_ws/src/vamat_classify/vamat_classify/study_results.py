@@ -26,7 +26,15 @@ from vamat_classify.core.statistics import (
     t_interval,
 )
 from vamat_classify.core.voting import voting_accuracy
-from vamat_classify.study_run import FUSION, MODALITIES, FoldStore, StudySettings, TaskKey, stable_digest
+from vamat_classify.study_run import (
+    FUSION,
+    MODALITIES,
+    FoldStore,
+    StudySettings,
+    TaskKey,
+    prior_model,
+    stable_digest,
+)
 
 VOTES = (1, 3, 5)
 VOTING_COMBINATIONS = 10  # random combinations of n samples drawn per test sample (n > 1)
@@ -78,7 +86,11 @@ class Result:
 
 @dataclass(frozen=True)
 class Difference:
-    """Attention minus random for one protocol, modality and model (single samples)."""
+    """A paired difference of single-sample accuracy for one protocol, modality and model.
+
+    Attention minus random (``strategy`` "attention-random"), or, for one strategy, a network
+    started from a prior minus the same network from scratch (``init`` "prior-scratch").
+    """
 
     protocol: str
     modality: str
@@ -88,6 +100,7 @@ class Difference:
     over_objects: Interval  # bootstrap over objects of the per-object differences
     folds_test: PermutationTest
     objects_test: PermutationTest
+    strategy: str = "attention-random"
 
 
 def collect_results(store: FoldStore, settings: StudySettings, n_classes: int) -> list[Result]:
@@ -95,7 +108,7 @@ def collect_results(store: FoldStore, settings: StudySettings, n_classes: int) -
     results = []
     for protocol in settings.protocols:
         for strategy in settings.strategies:
-            for model in (*settings.backbones, "baseline"):
+            for model in (*settings.models, "baseline"):
                 for modality in (*MODALITIES, FUSION):
                     results.append(aggregate(store, settings, protocol, strategy, modality, model, n_classes))
     return results
@@ -187,33 +200,60 @@ def paired_differences(results: Sequence[Result], settings: StudySettings) -> li
     """Return attention minus random for every protocol, modality and model both strategies have."""
     out = []
     for protocol in settings.protocols:
-        for model in (*settings.backbones, "baseline"):
+        for model in (*settings.models, "baseline"):
             for modality in (*MODALITIES, FUSION):
                 attention = find(results, protocol, "attention", modality, model)
                 random = find(results, protocol, "random", modality, model)
                 if attention is None or random is None:
                     continue
-                by_fold = np.subtract(attention.fold_accuracy[1], random.fold_accuracy[1])
-                common = sorted(set(attention.per_object) & set(random.per_object))
-                by_object = [
-                    attention.per_object[o][0] / attention.per_object[o][1]
-                    - random.per_object[o][0] / random.per_object[o][1]
-                    for o in common
-                ]
                 rng = seeded(settings, "difference", protocol, modality, model)
                 out.append(
-                    Difference(
-                        protocol,
-                        modality,
-                        model,
-                        attention.init,
-                        t_interval(by_fold, limits=(-1.0, 1.0)),
-                        bootstrap_mean(by_object, rng, BOOTSTRAP_RESAMPLES),
-                        paired_permutation_test(by_fold, rng),
-                        paired_permutation_test(by_object, rng),
-                    )
+                    Difference(protocol, modality, model, attention.init, *paired(attention, random, rng))
                 )
     return out
+
+
+def init_differences(results: Sequence[Result], settings: StudySettings) -> list[Difference]:
+    """Return prior minus scratch for every protocol, strategy, modality and backbone with a prior run."""
+    out = []
+    for protocol in settings.protocols:
+        for strategy in settings.strategies:
+            for backbone in settings.backbones:
+                for modality in (*MODALITIES, FUSION):
+                    prior = find(results, protocol, strategy, modality, prior_model(backbone))
+                    scratch = find(results, protocol, strategy, modality, backbone)
+                    if prior is None or scratch is None:
+                        continue
+                    rng = seeded(settings, "prior", protocol, strategy, modality, backbone)
+                    out.append(
+                        Difference(
+                            protocol,
+                            modality,
+                            backbone,
+                            "prior-scratch",
+                            *paired(prior, scratch, rng),
+                            strategy,
+                        )
+                    )
+    return out
+
+
+def paired(
+    first: Result, second: Result, rng: np.random.Generator
+) -> tuple[Interval, Interval, PermutationTest, PermutationTest]:
+    """Return first minus second over folds and over objects, with their sign-flip tests."""
+    by_fold = np.subtract(first.fold_accuracy[1], second.fold_accuracy[1])
+    common = sorted(set(first.per_object) & set(second.per_object))
+    by_object = [
+        first.per_object[o][0] / first.per_object[o][1] - second.per_object[o][0] / second.per_object[o][1]
+        for o in common
+    ]
+    return (
+        t_interval(by_fold, limits=(-1.0, 1.0)),
+        bootstrap_mean(by_object, rng, BOOTSTRAP_RESAMPLES),
+        paired_permutation_test(by_fold, rng),
+        paired_permutation_test(by_object, rng),
+    )
 
 
 def summary_rows(results: Sequence[Result], differences: Sequence[Difference]) -> list[dict]:
@@ -244,7 +284,7 @@ def summary_rows(results: Sequence[Result], differences: Sequence[Difference]) -
         rows.append(
             {
                 "protocol": d.protocol,
-                "strategy": "attention-random",
+                "strategy": d.strategy,
                 "modality": d.modality,
                 "model": d.model,
                 "init": d.init,

@@ -30,6 +30,7 @@ from vamat_classify.core.dataset import MODALITIES, DatasetError, ModalityDatase
 from vamat_classify.core.experiment import embedding_set, train_network
 from vamat_classify.core.models import BACKBONES
 from vamat_classify.core.preprocess import INPUT_SIZES, PreprocessConfig
+from vamat_classify.core.priors import PRIOR_INFO, initialisation_name, weights_file
 from vamat_classify.core.protocols import (
     PROTOCOLS,
     FoldParts,
@@ -43,6 +44,7 @@ from vamat_sensors.core.scene_object import MATERIALS
 
 LOGGER = logging.getLogger(__name__)
 BASELINE = "baseline"  # the model name of the signal baseline in results
+PRIOR_SUFFIX = "+prior"  # a backbone's model name when it starts from the study's prior
 FUSION = "fusion"  # the modality name of fused results
 
 
@@ -59,6 +61,7 @@ class StudySettings:
     seed: int = 0  # seeds the folds, every network, the fusion and the voting draws
     protocols: tuple[str, ...] = PROTOCOLS
     strategies: tuple[str, ...] = ("attention", "random")
+    prior: str = ""  # a prior folder (scripts/pretrain.py): each backbone also runs from it, beside scratch
     device: str = "cpu"
 
     def validate(self) -> StudySettings:
@@ -75,7 +78,14 @@ class StudySettings:
             unknown = [v for v in values if v not in known]
             if unknown or not values:
                 raise DatasetError(f"unknown or no {name}s {unknown}; known: {list(known)}")
+        if self.prior and not (Path(self.prior) / PRIOR_INFO).is_file():
+            raise DatasetError(f"{self.prior} is not a prior folder (no {PRIOR_INFO})")
         return self
+
+    @property
+    def models(self) -> tuple[str, ...]:
+        """The networks of every fold: each backbone from scratch, then from the prior if there is one."""
+        return (*self.backbones, *(prior_model(b) for b in self.backbones if self.prior))
 
     def as_dict(self) -> dict:
         return {
@@ -175,7 +185,7 @@ def tasks(settings: StudySettings) -> Iterator[TaskKey]:
     for protocol in settings.protocols:
         for strategy in settings.strategies:
             for fold in range(settings.folds):
-                for model in settings.backbones:
+                for model in settings.models:
                     for modality in (*MODALITIES, FUSION):
                         yield TaskKey(protocol, strategy, fold, modality, model)
                 for modality in (*MODALITIES, FUSION):
@@ -252,6 +262,11 @@ def run_task(
         tqdm.write(f"{key.name}: test accuracy {info['test_accuracy']:.3f} ({info['train_time_s']:.1f} s)")
 
 
+def prior_model(backbone: str) -> str:
+    """Return the model name of ``backbone`` started from the study's prior."""
+    return f"{backbone}{PRIOR_SUFFIX}"
+
+
 def stable_digest(*parts: object) -> str:
     """Return a sha256 hex digest of values (the same on any machine and in any process)."""
     return hashlib.sha256("/".join(str(part) for part in parts).encode()).hexdigest()
@@ -270,9 +285,11 @@ def network_task(
     key: TaskKey, data: ModalityDataset, parts: FoldParts, settings: StudySettings
 ) -> tuple[dict, dict]:
     """Train one backbone on the fold; keep test probabilities and every train and test embedding."""
+    backbone = key.model.removesuffix(PRIOR_SUFFIX)
+    weights = weights_file(Path(settings.prior), key.modality, backbone) if backbone != key.model else None
     config = recipe(
         key.modality,
-        backbone=key.model,
+        backbone=backbone,
         epochs=settings.epochs,
         batch_size=settings.batch_size,
         seed=task_seed(settings, key),
@@ -283,7 +300,7 @@ def network_task(
         "val": data.subset(parts.val),
         "test": data.subset(parts.test),
     }
-    model, metrics = train_network(subsets, config, preprocess, device=settings.device)
+    model, metrics = train_network(subsets, config, preprocess, init_weights=weights, device=settings.device)
     classifier = MaterialClassifier(model, preprocess, MATERIALS, key.name, settings.device)
     train_set, _ = embedding_set(classifier, subsets["train"])
     started = time.perf_counter()
@@ -300,7 +317,7 @@ def network_task(
         **metrics,
         "test": provenance(data, parts.test),
         "train": provenance(data, parts.train),
-        "init": "scratch",
+        "init": initialisation_name(weights),
     }
     return arrays, info
 

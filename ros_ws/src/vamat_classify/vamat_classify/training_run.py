@@ -24,6 +24,7 @@ from vamat_classify.core.experiment import train_classifier, train_fusion_payloa
 from vamat_classify.core.fusion import FusionConfig
 from vamat_classify.core.plots import plot_learning_curves, write_curves_csv
 from vamat_classify.core.preprocess import PreprocessConfig
+from vamat_classify.core.priors import initialisation_name
 from vamat_classify.core.training import recipe
 
 LOGGER = logging.getLogger(__name__)
@@ -45,7 +46,7 @@ class TrainingOptions:
     n_splits: int = 5  # folds of the object split
     fold: int = 0  # the test fold; the next one validates
     hold_out_test: bool = True  # False: the test fold trains too (the cell tests on other objects)
-    imagenet_weights: Path | None = None  # local ImageNet state dict; None: from scratch
+    init_weights: Path | None = None  # a prior folder or one local state dict; None: from scratch
     fusion: bool = False  # also train the feature-fusion MLP
     fusion_epochs: int = 60
     device: str = "cpu"
@@ -78,11 +79,9 @@ def train_models(options: TrainingOptions, run: Path) -> dict:
         m: d.select(strategy=strategy) for m, d in load_bags(list(options.bags), options.cache_dir).items()
     }
     split = make_split(object_materials([datasets[m] for m in options.modalities]), options)
-    initialisation = (
-        f"ImageNet weights from {options.imagenet_weights}" if options.imagenet_weights else "from scratch"
-    )
+    initialisation = initialisation_name(options.init_weights)
     LOGGER.info(
-        "split: %d train, %d val, %d test objects; backbones start %s",
+        "split: %d train, %d val, %d test objects; initialisation: %s",
         len(split.train_objects),
         len(split.val_objects),
         len(split.test_objects),
@@ -145,7 +144,7 @@ def train_modality(
             split,
             config,
             PreprocessConfig.for_size(modality, options.input_size),
-            imagenet_weights=options.imagenet_weights,
+            init_weights=options.init_weights,
             strategy=strategy,
             device=options.device,
             on_epoch=progress,

@@ -44,12 +44,13 @@ class ModalityDataset:
     strategies: list[str] = field(default_factory=list)
     indices: list[int] = field(default_factory=list)
     sample_rates_hz: list[int] = field(default_factory=list)
+    categories: list[str] = field(default_factory=list)  # the object's household category ("" if unknown)
 
     def __len__(self) -> int:
         return len(self.inputs)
 
     def append(self, array: np.ndarray, *, material: str, object_id: str, episode_id: str,
-               strategy: str, index: int, sample_rate_hz: int = 0) -> None:
+               strategy: str, index: int, sample_rate_hz: int = 0, category: str = "") -> None:
         if material not in MATERIALS:
             raise DatasetError(f"unknown material {material!r}; known: {list(MATERIALS)}")
         self.inputs.append(array)
@@ -59,6 +60,7 @@ class ModalityDataset:
         self.strategies.append(strategy)
         self.indices.append(int(index))
         self.sample_rates_hz.append(int(sample_rate_hz))
+        self.categories.append(category)
 
     @property
     def labels(self) -> np.ndarray:
@@ -91,7 +93,8 @@ class ModalityDataset:
         for i in rows:
             self.append(other.inputs[i], material=other.materials[i], object_id=other.object_ids[i],
                         episode_id=other.episode_ids[i], strategy=other.strategies[i],
-                        index=other.indices[i], sample_rate_hz=other.sample_rates_hz[i])
+                        index=other.indices[i], sample_rate_hz=other.sample_rates_hz[i],
+                        category=other.categories[i])
 
     def save(self, directory: Path) -> None:
         """Write ``<modality>.npz`` (arrays) and ``<modality>.json`` (index) under ``directory``."""
@@ -101,7 +104,7 @@ class ModalityDataset:
         index = {"modality": self.modality, "count": len(self), "materials": self.materials,
                  "object_ids": self.object_ids, "episode_ids": self.episode_ids,
                  "strategies": self.strategies, "indices": self.indices,
-                 "sample_rates_hz": self.sample_rates_hz}
+                 "sample_rates_hz": self.sample_rates_hz, "categories": self.categories}
         (directory / f"{self.modality}.json").write_text(json.dumps(index))
 
     @classmethod
@@ -111,9 +114,10 @@ class ModalityDataset:
         out = cls(modality)
         with np.load(directory / f"{modality}.npz", allow_pickle=False) as arrays:
             out.inputs = [arrays[f"x{i:06d}"] for i in range(index["count"])]
-        for key in ("materials", "object_ids", "episode_ids", "strategies", "indices", "sample_rates_hz"):
+        for key in ("materials", "object_ids", "episode_ids", "strategies", "indices", "sample_rates_hz",
+                    "categories"):
             setattr(out, key, list(index[key]))
-        if len({len(getattr(out, key)) for key in ("inputs", "materials", "object_ids")}) != 1:
+        if len({len(getattr(out, key)) for key in ("inputs", "materials", "object_ids", "categories")}) != 1:
             raise DatasetError(f"cache {directory} is inconsistent")
         return out
 

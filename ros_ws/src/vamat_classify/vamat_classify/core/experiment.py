@@ -21,6 +21,7 @@ from vamat_classify.core.classifier import MaterialClassifier
 from vamat_classify.core.dataset import MODALITIES, DatasetError, ModalityDataset, ObjectSplit
 from vamat_classify.core.models import MaterialNet
 from vamat_classify.core.preprocess import PreprocessConfig, Preprocessor
+from vamat_classify.core.priors import initialisation_name, weights_file
 from vamat_classify.core.training import EpochStats, PreparedDataset, TrainConfig, evaluate, fit
 from vamat_sensors.core.scene_object import MATERIALS
 
@@ -34,7 +35,7 @@ class TrainedClassifier:
 
 
 def train_network(parts: Mapping[str, ModalityDataset], config: TrainConfig, preprocess: PreprocessConfig, *,
-                  imagenet_weights: Path | None = None, device: str = "cpu",
+                  init_weights: Path | None = None, device: str = "cpu",
                   on_epoch: Callable[[EpochStats], None] | None = None) -> tuple[MaterialNet, dict]:
     """Train a new network on ``parts["train"]``, stop on ``parts["val"]``, test on ``parts["test"]``.
 
@@ -45,7 +46,7 @@ def train_network(parts: Mapping[str, ModalityDataset], config: TrainConfig, pre
         raise DatasetError("training config and preprocessing name different modalities")
     LOGGER.debug("%s: %s samples", config.modality, {k: len(v) for k, v in parts.items()})
     torch.manual_seed(config.seed)  # the initial weights are part of the run
-    model = MaterialNet(config.backbone, len(MATERIALS), preprocess.in_channels, imagenet_weights)
+    model = MaterialNet(config.backbone, len(MATERIALS), preprocess.in_channels, init_weights)
     train = PreparedDataset(parts["train"], Preprocessor(preprocess, augment=config.augment))
     val = PreparedDataset(parts["val"], Preprocessor(preprocess)) if len(parts["val"]) else None
     result = fit(model, train, val, config, device=device, on_epoch=on_epoch)
@@ -62,7 +63,7 @@ def train_network(parts: Mapping[str, ModalityDataset], config: TrainConfig, pre
 
 
 def train_classifier(data: ModalityDataset, split: ObjectSplit, config: TrainConfig,
-                     preprocess: PreprocessConfig, *, imagenet_weights: Path | None = None,
+                     preprocess: PreprocessConfig, *, init_weights: Path | None = None,
                      strategy: str | None = None, device: str = "cpu",
                      on_epoch: Callable[[EpochStats], None] | None = None) -> TrainedClassifier:
     """Train on the split's training objects, stop on its validation objects, test on its test objects."""
@@ -71,15 +72,16 @@ def train_classifier(data: ModalityDataset, split: ObjectSplit, config: TrainCon
     data = data.select(strategy=strategy)
     parts = {name: data.select(objects=objects) for name, objects in
              (("train", split.train_objects), ("val", split.val_objects), ("test", split.test_objects))}
-    model, metrics = train_network(parts, config, preprocess, imagenet_weights=imagenet_weights,
+    weights = weights_file(init_weights, config.modality, config.backbone)
+    model, metrics = train_network(parts, config, preprocess, init_weights=weights,
                                    device=device, on_epoch=on_epoch)
     model_id = f"{config.backbone}-{config.modality}-{strategy or 'all'}-s{config.seed}-f{split.fold}"
     payload = {
         "labels": list(MATERIALS), "modality": config.modality, "backbone": config.backbone,
         "embedding_dim": model.embedding_dim, "preprocessing": preprocess.as_dict(),
         "config": {**config.as_dict(), "strategy": strategy or "all", "model_id": model_id,
-                   "imagenet_weights": str(imagenet_weights) if imagenet_weights else "",
-                   "initialisation": "imagenet" if imagenet_weights else "scratch"},
+                   "init_weights": str(weights) if weights else "",
+                   "initialisation": initialisation_name(weights)},
         "split": split.as_dict(), "metrics": metrics,
         "model_state": {k: v.detach().cpu().clone() for k, v in model.state_dict().items()},
     }

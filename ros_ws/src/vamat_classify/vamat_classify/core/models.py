@@ -29,6 +29,12 @@ class ModelError(ValueError):
     """A model cannot be built as asked (unknown backbone, unusable weights file)."""
 
 
+#: Name of the first convolution's weight and the classifier head's prefix in each backbone's state dict.
+FIRST_CONV = {"resnet18": "conv1.weight", "densenet121": "features.conv0.weight",
+              "efficientnet_b0": "features.0.0.weight"}
+HEAD_PREFIX = {"resnet18": "fc.", "densenet121": "classifier.", "efficientnet_b0": "classifier."}
+
+
 def _first_conv(net: nn.Module, backbone: str) -> tuple[nn.Module, str]:
     """Return the module holding the first convolution and its attribute name."""
     if backbone == "resnet18":
@@ -51,25 +57,26 @@ def _strip_head(net: nn.Module, backbone: str) -> tuple[int, float]:
 
 
 class MaterialNet(nn.Module):
-    """A torchvision backbone, its pooled feature, and a linear material classifier."""
+    """A torchvision backbone, its pooled feature, and a linear material classifier.
+
+    ``init_weights`` is a local torchvision state dict of the backbone (ImageNet weights, or a
+    prior that ``scripts/pretrain.py`` pretrained on an object pool); its classifier head, if any,
+    is left out. Without it the backbone starts from scratch.
+    """
 
     def __init__(self, backbone: str, num_classes: int, in_channels: int = 3,
-                 imagenet_weights: Path | None = None) -> None:
+                 init_weights: Path | None = None) -> None:
         super().__init__()
         if backbone not in BACKBONES:
             raise ModelError(f"unknown backbone {backbone!r}; known: {list(BACKBONES)}")
         net = BACKBONES[backbone](weights=None)
-        if imagenet_weights is not None:
-            load_imagenet_weights(net, Path(imagenet_weights))
         if in_channels != 3:
             holder, name = _first_conv(net, backbone)
             old = getattr(holder, name)
-            conv = nn.Conv2d(in_channels, old.out_channels, old.kernel_size, old.stride, old.padding,
-                             bias=old.bias is not None)
-            if imagenet_weights is not None:
-                with torch.no_grad():  # keep the pretrained filters, summed over colour
-                    conv.weight.copy_(old.weight.mean(dim=1, keepdim=True).repeat(1, in_channels, 1, 1))
-            setattr(holder, name, conv)
+            setattr(holder, name, nn.Conv2d(in_channels, old.out_channels, old.kernel_size, old.stride,
+                                            old.padding, bias=old.bias is not None))
+        if init_weights is not None:
+            load_init_weights(net, backbone, Path(init_weights))
         self.embedding_dim, dropout = _strip_head(net, backbone)
         self.backbone_name = backbone
         self.backbone = net
@@ -89,14 +96,33 @@ class MaterialNet(nn.Module):
             return torch.softmax(self.head(features), dim=1), features
 
 
-def load_imagenet_weights(net: nn.Module, path: Path) -> None:
-    """Load a torchvision ImageNet state dict from a local file (no download) into ``net``."""
+def load_init_weights(net: nn.Module, backbone: str, path: Path) -> None:
+    """Load a backbone's torchvision state dict from a local file (no download) into ``net``.
+
+    The file's classifier head is ignored (the material head is new). A three-channel first
+    convolution given to a one-channel network (ImageNet weights for the audio log-Mel) is
+    averaged over colour, as the paper's Audio ResNet does; any other mismatch is refused.
+    """
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
-        net.load_state_dict(state)
-    except (OSError, RuntimeError, KeyError) as error:
-        raise ModelError(f"cannot load ImageNet weights from {path}: {error}") from error
-    LOGGER.info("loaded ImageNet weights from %s", path)
+    except (OSError, RuntimeError) as error:
+        raise ModelError(f"cannot read initial weights from {path}: {error}") from error
+    if not isinstance(state, dict):
+        raise ModelError(f"{path} is not a state dict")
+    state = {k: v for k, v in state.items() if not k.startswith(HEAD_PREFIX[backbone])}
+    conv = FIRST_CONV[backbone]
+    wanted = net.state_dict()[conv].shape
+    if conv in state and state[conv].shape[1] == 3 and wanted[1] != 3:
+        state[conv] = state[conv].mean(dim=1, keepdim=True).repeat(1, wanted[1], 1, 1)
+    try:
+        result = net.load_state_dict(state, strict=False)
+    except RuntimeError as error:
+        raise ModelError(f"the weights in {path} do not fit a {backbone}: {error}") from error
+    missing = [k for k in result.missing_keys if not k.startswith(HEAD_PREFIX[backbone])]
+    if missing or result.unexpected_keys:
+        raise ModelError(f"the weights in {path} are not a {backbone}'s: missing {missing[:3]}, "
+                         f"unexpected {result.unexpected_keys[:3]}")
+    LOGGER.info("initial weights from %s", path)
 
 
 class FusionMLP(nn.Module):

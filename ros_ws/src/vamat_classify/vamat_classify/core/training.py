@@ -1,4 +1,4 @@
-"""Train a material classifier with the seed's per-modality recipes, seeded and repeatable.
+"""Train a material classifier with the paper's per-modality recipes, seeded and repeatable.
 
 Recipes (section 3.3 of the paper): vision Adam 1e-4 (betas 0.9/0.999, eps 1e-8, no weight
 decay) with StepLR 7/0.1 and augmentation; touch SGD 1e-3 momentum 0.9, StepLR 7/0.1, a
@@ -17,8 +17,10 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 import torch
+from torch import distributed as dist
 from torch import nn
-from torch.utils.data import DataLoader, Dataset, WeightedRandomSampler
+from torch.nn.parallel import DistributedDataParallel
+from torch.utils.data import DataLoader, Dataset, DistributedSampler, WeightedRandomSampler
 
 from vamat_classify.core.dataset import MODALITIES, DatasetError, ModalityDataset
 from vamat_classify.core.models import BACKBONES
@@ -81,11 +83,12 @@ def recipe(modality: str, **overrides: object) -> TrainConfig:
 class PreparedDataset(Dataset):
     """Samples prepared once (crop or log-Mel), finished (augmented, normalised) per draw."""
 
-    def __init__(self, data: ModalityDataset, preprocessor: Preprocessor) -> None:
+    def __init__(self, data: ModalityDataset, preprocessor: Preprocessor,
+                 labels: np.ndarray | None = None) -> None:
         self.preprocessor = preprocessor
         self.inputs = [preprocessor.prepare(x, rate) for x, rate in
                        zip(data.inputs, data.sample_rates_hz, strict=True)]
-        self.labels = torch.from_numpy(data.labels)
+        self.labels = torch.from_numpy(data.labels if labels is None else labels)  # default: the materials
 
     def __len__(self) -> int:
         return len(self.inputs)
@@ -125,8 +128,15 @@ def deterministic(seed: int) -> Iterator[torch.Generator]:
 
 
 def make_loader(dataset: PreparedDataset, config: TrainConfig, generator: torch.Generator,
-                train: bool) -> DataLoader:
-    """Return a single-process loader; training draws with the weighted sampler if configured."""
+                train: bool, distributed: bool = False) -> DataLoader:
+    """Return a single-process loader; training draws with the weighted sampler if configured.
+
+    ``distributed`` training gives each process of the group its own shard of every epoch
+    (``DistributedSampler``, seeded; the weighted sampler is not used then).
+    """
+    if train and distributed:
+        sampler = DistributedSampler(dataset, shuffle=True, seed=config.seed)
+        return DataLoader(dataset, batch_size=config.batch_size, sampler=sampler)
     if train and config.weighted_sampler:
         counts = torch.bincount(dataset.labels, minlength=int(dataset.labels.max()) + 1).clamp(min=1)
         weights = (1.0 / counts.double())[dataset.labels]
@@ -145,7 +155,7 @@ def make_optimizer(model: nn.Module, config: TrainConfig) -> torch.optim.Optimiz
 
 def train_one_epoch(model: nn.Module, criterion: nn.Module, optimizer: torch.optim.Optimizer,
                     loader: DataLoader, device: str) -> tuple[float, float]:
-    """Run one pass over ``loader``; return (mean loss, accuracy)."""
+    """Run one pass over ``loader``; return (mean loss, accuracy), over every process when distributed."""
     model.train()
     total_loss, correct, seen = 0.0, 0, 0
     for x, y in loader:
@@ -158,6 +168,10 @@ def train_one_epoch(model: nn.Module, criterion: nn.Module, optimizer: torch.opt
         total_loss += loss.item() * len(y)
         correct += int((logits.argmax(1) == y).sum())
         seen += len(y)
+    if dist.is_initialized():
+        totals = torch.tensor([total_loss, correct, seen], dtype=torch.float64)
+        dist.all_reduce(totals)
+        total_loss, correct, seen = totals.tolist()
     return total_loss / max(seen, 1), correct / max(seen, 1)
 
 
@@ -182,17 +196,22 @@ def fit(model: nn.Module, train_data: PreparedDataset, val_data: PreparedDataset
         on_epoch: Callable[[EpochStats], None] | None = None) -> TrainResult:
     """Train ``model`` in place under ``config``; keep the weights of the best validation loss.
 
-    Without validation samples the last epoch's weights are kept.
+    Without validation samples the last epoch's weights are kept. In a ``torch.distributed``
+    process group (``torchrun``) the model trains as DistributedDataParallel, each process on
+    its shard of the training samples; every process validates on all validation samples, so
+    all keep the same weights.
     """
     config.validate()
     if not len(train_data):
         raise DatasetError("no training samples")
     with deterministic(config.seed) as generator:
         model.to(device)
+        distributed = dist.is_initialized()
+        trained = DistributedDataParallel(model) if distributed else model
         criterion = nn.CrossEntropyLoss()
         optimizer = make_optimizer(model, config)
         scheduler = torch.optim.lr_scheduler.StepLR(optimizer, step_size=config.step_size, gamma=config.gamma)
-        train_loader = make_loader(train_data, config, generator, train=True)
+        train_loader = make_loader(train_data, config, generator, train=True, distributed=distributed)
         val_loader = make_loader(val_data, config, generator, train=False) if val_data else None
         history: list[EpochStats] = []
         best_loss, best_epoch, best_state, stale = float("inf"), 0, None, 0
@@ -200,7 +219,9 @@ def fit(model: nn.Module, train_data: PreparedDataset, val_data: PreparedDataset
         for epoch in range(1, config.epochs + 1):
             t0 = time.perf_counter()
             lr = optimizer.param_groups[0]["lr"]
-            train_loss, train_acc = train_one_epoch(model, criterion, optimizer, train_loader, device)
+            if isinstance(train_loader.sampler, DistributedSampler):
+                train_loader.sampler.set_epoch(epoch)
+            train_loss, train_acc = train_one_epoch(trained, criterion, optimizer, train_loader, device)
             scheduler.step()
             val_loss, val_acc = (evaluate(model, criterion, val_loader, device) if val_loader
                                  else (float("nan"), float("nan")))
