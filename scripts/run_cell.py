@@ -63,6 +63,9 @@ def get_args_parser() -> argparse.ArgumentParser:
     job.add_argument("--models-dir", type=Path, default=Path("models"),
                      help="where trained models are kept and looked up (default: models/)")
     job.add_argument("--retrain", action="store_true", help="train new models even if matching ones exist")
+    job.add_argument("--prior", default="auto",
+                     help="initial weights of the networks: a prior folder (scripts/pretrain.py), auto "
+                          "(the default prior under --models-dir if built for this world) or none (scratch)")
     job.add_argument("--models", type=Path, default=None, metavar="DIR",
                      help="--replay: the models folder to classify with (default: the newest under "
                           "--models-dir)")
@@ -96,7 +99,7 @@ def main(args: argparse.Namespace) -> int:
         job = main_job.JobConfig(
             object_set=args.object_set, seed=args.seed, objects_per_material=3 if args.quick else 0,
             epochs=args.epochs or (3 if args.quick else 12), input_size=args.input_size,
-            models_dir=args.models_dir, retrain=args.retrain,
+            models_dir=args.models_dir, retrain=args.retrain, prior=job_prior(args),
         )
         return main_job.run_main_job(job, options).exit_code
     except launcher.CellConfigError as error:
@@ -105,6 +108,15 @@ def main(args: argparse.Namespace) -> int:
     except DomainUnavailableError as error:
         print(f"run_cell.py: error: {error}", file=sys.stderr)
         return launcher.EXIT_FAILED
+
+
+def job_prior(args: argparse.Namespace) -> Path | None:
+    """Return the prior folder the main job's networks start from (None: scratch)."""
+    from vamat_cell.pools import default_prior
+
+    if args.prior == "none":
+        return None
+    return default_prior(args.models_dir) if args.prior == "auto" else Path(args.prior)
 
 
 if __name__ == "__main__":

@@ -95,6 +95,12 @@ def get_args_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--protocols", default="by_object,by_sample", help="comma-separated protocols")
     parser.add_argument(
+        "--prior",
+        default="auto",
+        help="also train every network from this prior folder (scripts/pretrain.py), beside scratch; "
+        "auto: the default prior under models/priors/ if it was built for this world; none: scratch only",
+    )
+    parser.add_argument(
         "--seed", type=int, default=0, help="seeds the episodes, the folds and every training"
     )
     parser.add_argument("--output", type=Path, default=None, help="report folder (default: results/<name>/)")
@@ -177,8 +183,18 @@ def study_settings(args: argparse.Namespace):
         protocols=tuple(p for p in args.protocols.split(",") if p),
         fusion_epochs=args.fusion_epochs,
         seed=args.seed,
+        prior=resolve_prior(args.prior),
         device=args.device,
     ).validate()
+
+
+def resolve_prior(choice: str) -> str:
+    """Return the prior folder the study uses ("" for none), saying which."""
+    from vamat_cell.pools import default_prior
+
+    folder = default_prior(Path("models")) if choice == "auto" else None if choice == "none" else Path(choice)
+    logging.info("initialisation: scratch%s", f" and the prior {folder}" if folder else " only (no prior)")
+    return str(folder) if folder else ""
 
 
 def recorded_seconds(bag: Path) -> float:

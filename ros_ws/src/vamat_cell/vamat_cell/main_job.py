@@ -50,6 +50,7 @@ class JobConfig:
     models_dir: Path = Path("models")  # trained models, one folder per split and training setting
     retrain: bool = False  # train again even when matching models exist
     strategies: tuple[str, ...] = ("attention", "random")
+    prior: Path | None = None  # the backbones' initial weights (a prior folder); None: from scratch
 
     def models_key(self, train_objects: list[str]) -> str:
         """Identify the models trained on these objects with these settings."""
@@ -61,6 +62,7 @@ class JobConfig:
             "fusion_epochs": self.fusion_epochs,
             "input_size": self.input_size,
             "strategies": list(self.strategies),
+            **({"prior": self.prior.name} if self.prior else {}),
         }
         digest = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:12]
         return f"{Path(self.object_set).stem}-{digest}"
@@ -87,7 +89,12 @@ def split_objects(config: JobConfig) -> tuple[list[str], list[str]]:
 def run_main_job(config: JobConfig, base: launcher.LaunchOptions) -> JobResult:
     """Collect and train when needed, then evaluate on held-out objects; return what happened."""
     train_objects, held_out = split_objects(config)
-    logger.info("%d training objects, %d held-out objects", len(train_objects), len(held_out))
+    logger.info(
+        "%d training objects, %d held-out objects; networks start from %s",
+        len(train_objects),
+        len(held_out),
+        f"the prior {config.prior}" if config.prior else "scratch (no prior: scripts/pretrain.py builds one)",
+    )
     models = config.models_dir / config.models_key(train_objects)
     if config.retrain or not all((models / name).exists() for name in MODEL_FILES.values()):
         code = collect_and_train(config, base, train_objects, models)
@@ -119,6 +126,7 @@ def collect_and_train(
             fusion_epochs=config.fusion_epochs,
             input_size=config.input_size,
             hold_out_test=False,
+            init_weights=config.prior,
         ),
         models,
     )
@@ -139,7 +147,9 @@ def evaluate(config: JobConfig, base: launcher.LaunchOptions, held_out: list[str
         return JobResult(code or launcher.EXIT_FAILED, [], None, None)
     results = episode_results([plan.bag_path])
     report = write_report(plan.bag_path, results, plan.run_path / "report", models)
-    print(f"\n{format_table(results)}\n\nbag: {plan.bag_path}\nreport: {report}\nmodels: {models}")
+    start = f"the prior {config.prior.name}" if config.prior else "scratch"
+    print(f"\n{format_table(results)}\n\nbag: {plan.bag_path}\nreport: {report}")
+    print(f"models: {models} (networks from {start})")
     return JobResult(code, results, plan.bag_path, report)
 
 
