@@ -83,25 +83,10 @@ def settings_from(args: argparse.Namespace):
     ).validate()
 
 
-def source_bags(args: argparse.Namespace) -> tuple[list[Path], dict]:
-    """Return the bags to learn from and what they are (stored in prior.json)."""
-    if args.bags:
-        return list(args.bags), {"bags": [str(b) for b in args.bags]}
-    from vamat_cell import pools
-
-    collection, materials = pools.pool_collection(args.pool)
-    bag = pools.merged_bag(collection, materials, pools.bag_root())
-    if not (bag / "metadata.yaml").is_file():
-        raise FileNotFoundError(
-            f"{bag}: the pool's merged bag is missing; collect it first: "
-            f"python3 scripts/collect.py --object-set {args.pool} --merge"
-        )
-    return [bag], {"pool": args.pool, "objects": len(collection.objects), "bags": [bag.name]}
-
-
 def main(args: argparse.Namespace) -> int:
     import torch.distributed as dist
 
+    from vamat_cell.pools import pool_source
     from vamat_classify.bags import load_bags
     from vamat_classify.core.dataset import DatasetError
     from vamat_classify.core.priors import PRIOR_INFO
@@ -118,7 +103,7 @@ def main(args: argparse.Namespace) -> int:
     )
     try:
         settings = settings_from(args)
-        bags, source = source_bags(args)
+        bags, source = pool_source(args.pool, args.bags)
         if args.output:
             output = args.output
         else:

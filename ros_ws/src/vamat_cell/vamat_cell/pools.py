@@ -59,6 +59,20 @@ def merged_bag(collection: StudyCollection, materials: dict[str, str], root: Pat
     return root / f"{collection.name}-{world_digest(collection, materials)[:12]}"
 
 
+def pool_source(pool: str, bags: list[Path] | None = None) -> tuple[list[Path], dict]:
+    """Return the bags to learn from (``bags``, or the pool's merged bag) and what they are."""
+    if bags:
+        return list(bags), {"bags": [str(b) for b in bags]}
+    collection, materials = pool_collection(pool)
+    bag = merged_bag(collection, materials, bag_root())
+    if not (bag / "metadata.yaml").is_file():
+        raise FileNotFoundError(
+            f"{bag}: the pool's merged bag is missing; collect it first: "
+            f"python3 scripts/collect.py --object-set {pool} --merge"
+        )
+    return [bag], {"pool": pool, "objects": len(collection.objects), "bags": [bag.name]}
+
+
 def prior_folder(models_dir: Path, bag: Path, settings: dict) -> Path:
     """Return the folder of the prior pretrained on ``bag`` with ``settings``."""
     key = hashlib.sha256(json.dumps({"bag": bag.name, "settings": settings}, sort_keys=True).encode())
