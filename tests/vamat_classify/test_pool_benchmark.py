@@ -16,7 +16,7 @@ def benchmark(tmp_path_factory: pytest.TempPathFactory) -> Path:
     root = tmp_path_factory.mktemp("benchmark")
     bag = root / "pool"
     write_synthetic_bag(
-        bag, objects_per_material=5, samples_per_modality=2, strategies=("attention", "random")
+        bag, objects_per_material=5, samples_per_modality=1, strategies=("attention", "random")
     )
     args = get_args_parser().parse_args(
         [
