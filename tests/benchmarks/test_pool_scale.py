@@ -4,8 +4,8 @@ Collection: VAMAT_POOL_OBJECTS objects (default 8) of a generated pool in study6
 collected through the cell twice in fresh folders with cold caches, once as one shard (chunks
 one after another) and once as two shards running at once; printed are objects per minute of
 each and their ratio, and where one shard's time goes (cell start-up, and the servers' busy
-time per service, from the bag's service events). Pretraining: one epoch of each modality on a synthetic pool at the CPU
-input size, in one process and in two DistributedDataParallel processes (torchrun); printed are
+time per service, from the bag's service events). Pretraining: one epoch of each modality on a
+synthetic pool at the CPU input size, in one process and in two DistributedDataParallel processes (torchrun); printed are
 seconds per epoch and the ratio.
 """
 
