@@ -5,8 +5,8 @@ collected through the cell twice in fresh folders with cold caches, once as one 
 one after another) and once as two shards running at once; printed are objects per minute of
 each and their ratio, and where one shard's time goes (cell start-up, and the servers' busy
 time per service, from the bag's service events). Pretraining: one epoch of each modality on a
-synthetic pool at the CPU input size, in one process and in two DistributedDataParallel processes (torchrun); printed are
-seconds per epoch and the ratio.
+synthetic pool at the CPU input size, in one process and in two DistributedDataParallel
+processes (torchrun); printed are seconds per epoch and the ratio.
 """
 
 from __future__ import annotations
