@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 from classify_synth import write_synthetic_bag
 
-from vamat_classify.bags import _bag_types, _topic_role, bag_digest, load_bags, read_bag, vamat_typestore
+from vamat_classify.bags import (
+    _bag_types,
+    _topic_role,
+    cache_entry,
+    load_bags,
+    read_bag,
+    vamat_typestore,
+)
 from vamat_classify.core.dataset import (
     DatasetError,
     ModalityDataset,
@@ -38,7 +45,7 @@ def test_every_sample_is_labelled_through_its_episode(bag: tuple[Path, dict[str,
 def test_cache_round_trips_without_pickle(bag: tuple[Path, dict[str, str]], tmp_path: Path) -> None:
     path, _ = bag
     first = load_bags([path], tmp_path)
-    entry = tmp_path / bag_digest(path)
+    entry = cache_entry(tmp_path, path)
     assert (entry / "complete").is_file() and (entry / "vision.npz").is_file()
     with np.load(entry / "audio.npz", allow_pickle=False) as arrays:
         assert len(arrays.files) == len(first["audio"])

@@ -124,11 +124,16 @@ def bag_digest(path: Path) -> str:
     return digest.hexdigest()
 
 
+def cache_entry(cache_dir: Path, bag: Path) -> Path:
+    """Return the cache folder of a bag's extracted samples: its content digest and the cache format."""
+    return cache_dir / f"{bag_digest(bag)}-v{CACHE_FORMAT}"
+
+
 def load_bags(paths: Sequence[Path], cache_dir: Path | None = None) -> dict[str, ModalityDataset]:
     """Return the joined datasets of several bags, extracting each bag once into ``cache_dir``."""
     joined = {m: ModalityDataset(m) for m in MODALITIES}
     for path in paths:
-        entry = Path(cache_dir) / f"{bag_digest(path)}-v{CACHE_FORMAT}" if cache_dir else None
+        entry = cache_entry(Path(cache_dir), path) if cache_dir else None
         if entry is not None and (entry / "complete").is_file():
             datasets = {m: ModalityDataset.load(entry, m) for m in MODALITIES}
             LOGGER.info("%s: from cache %s", path, entry)
