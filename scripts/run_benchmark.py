@@ -34,7 +34,7 @@ def get_args_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--bags", type=Path, nargs="+", default=None, help="use these bags instead")
     parser.add_argument("--name", default="vamat-1k", help="results/<name>/ (default: vamat-1k)")
-    parser.add_argument("--epochs", type=int, default=3, help="maximum epochs per network (default: 3)")
+    parser.add_argument("--epochs", type=int, default=2, help="maximum epochs per network (default: 2)")
     parser.add_argument(
         "--fusion-epochs", type=int, default=60, help="epochs of the fusion MLP (default: 60)"
     )

@@ -38,7 +38,7 @@ N_SPLITS = 10  # fold 0 tests (10 %), fold 1 validates (10 %), the rest trains (
 class BenchmarkSettings:
     """What decides the benchmark's numbers once the pool's samples are fixed."""
 
-    epochs: int = 3
+    epochs: int = 2  # over 8,000 samples per modality: 1,000 steps of 16
     input_size: str = "cpu"
     fusion_epochs: int = 60
     seed: int = 0
