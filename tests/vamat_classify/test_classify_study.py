@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,7 @@ from classify_synth import AUDIO_RATE_HZ, synthetic_clip, synthetic_image
 
 from vamat_classify import study_run
 from vamat_classify.core.dataset import MODALITIES, ModalityDataset
+from vamat_classify.pretraining import PretrainSettings, build_prior
 from vamat_classify.study_report import SECTIONS, write_study_report
 from vamat_classify.study_results import SUMMARY_COLUMNS, group_confusion
 from vamat_classify.study_run import FoldStore, StudySettings, TaskKey, make_splits, run_study_folds, tasks
@@ -48,6 +50,7 @@ def synthetic_datasets(objects_per_material: int = 2) -> dict[str, ModalityDatas
                             strategy=strategy,
                             index=index,
                             sample_rate_hz=AUDIO_RATE_HZ if modality == "audio" else 0,
+                            category=("cup", "board")[k % 2],
                         )
     return datasets
 
@@ -103,12 +106,21 @@ def test_touch_by_finish_counts_every_unseen_touch_sample_once(finished: tuple[P
     root, datasets = finished
     finishes = {o: "rough" if o.endswith("_0") else "smooth" for o in datasets["touch"].object_ids}
     store = FoldStore(root / "folds")
-    matrix = group_confusion(store, SETTINGS, ("by_object", "random", "touch", "baseline"), finishes,
-                             ["rough", "smooth"], len(MATERIALS))
+    matrix = group_confusion(
+        store,
+        SETTINGS,
+        ("by_object", "random", "touch", "baseline"),
+        finishes,
+        ["rough", "smooth"],
+        len(MATERIALS),
+    )
     random_touch = np.array(datasets["touch"].strategies) == "random"
     assert matrix.shape == (2, len(MATERIALS)) and matrix.sum() == random_touch.sum()
-    rough = sum(1 for o, s in zip(datasets["touch"].object_ids, datasets["touch"].strategies, strict=True)
-                if s == "random" and o.endswith("_0"))
+    rough = sum(
+        1
+        for o, s in zip(datasets["touch"].object_ids, datasets["touch"].strategies, strict=True)
+        if s == "random" and o.endswith("_0")
+    )
     assert matrix[0].sum() == rough
     report = (root / "report" / "report.md").read_text()
     assert "## Touch by surface finish (unseen objects)" in report and "| rough | 6 |" in report
@@ -187,3 +199,35 @@ def test_repeated_episodes_of_several_bags_stay_apart(tmp_path: Path) -> None:
     splits = make_splits(datasets, StudySettings(folds=2))  # by sample: every key is unique
     keys = [k for fold in splits.by_sample["random"]["vision"] for k in fold]
     assert len(keys) == len(set(keys)) == len(vision.select(strategy="random"))
+
+
+def test_a_study_with_a_prior_compares_it_with_scratch_for_every_modality_and_strategy(
+    finished: tuple[Path, dict], tmp_path: Path
+) -> None:
+    root, datasets = finished
+    shutil.copytree(root / "folds", tmp_path / "folds")  # the scratch networks are done: only the prior's run
+    prior = tmp_path / "tinypool-0123"
+    build_prior(
+        datasets,
+        PretrainSettings(epochs=1, input_size="64", samples_per_object=2, val_share=0.2),
+        prior,
+        {"pool": "tinypool", "objects": 12},
+    )
+    settings = StudySettings(
+        folds=2, epochs=1, fusion_epochs=2, input_size="64", protocols=("by_object",), prior=str(prior)
+    )
+    assert settings.models == ("resnet18", "resnet18+prior")
+    report = run(tmp_path, datasets, settings).read_text()
+    section = report.split("## Scratch against the pool prior", 1)[1].split("\n## ", 1)[0]
+    assert "`tinypool`" in section and "2 categories" in section
+    rows = [line for line in section.splitlines() if line.startswith("| by object")]
+    assert len(rows) == 2 * 4  # strategies x (three modalities and fusion)
+    _, info = FoldStore(tmp_path / "folds").load(
+        TaskKey("by_object", "random", 0, "vision", "resnet18+prior")
+    )
+    assert info["init"] == f"prior {prior.name}"
+    with (tmp_path / "report" / "summary.csv").open() as stream:
+        compared = [row for row in csv.DictReader(stream) if row["init"] == "prior-scratch"]
+    assert {(row["strategy"], row["modality"]) for row in compared} == {
+        (s, m) for s in ("attention", "random") for m in (*MODALITIES, "fusion")
+    }
