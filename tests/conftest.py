@@ -21,10 +21,27 @@ from typing import Any
 import pytest
 
 from vamat_cell.core.domain import claim_domain, isolated_environment
-from vamat_cell.launcher import installed_config
+from vamat_cell.launcher import default_config_path, installed_config
 
 REPO = Path(__file__).resolve().parent.parent
 TEST_NODES = Path(__file__).resolve().parent / "nodes"
+
+
+@pytest.fixture
+def cell_config_under() -> Callable[[Path], Path]:
+    """Return a writer of the default cell config with its bags and runs under a folder (its path)."""
+
+    def write(root: Path) -> Path:
+        config = root / "cell.yaml"
+        config.write_text(
+            default_config_path()
+            .read_text()
+            .replace("bag_dir: bags", f"bag_dir: {root}/bags")
+            .replace("run_dir: runs", f"run_dir: {root}/runs")
+        )
+        return config
+
+    return write
 
 
 @pytest.fixture

@@ -21,7 +21,6 @@ from pathlib import Path
 
 import pytest
 
-from vamat_cell import launcher
 from vamat_cell.core.bag_reader import BagReader
 
 REPO = Path(__file__).resolve().parents[2]
@@ -31,18 +30,7 @@ from classify_synth import write_synthetic_bag  # noqa: E402
 REQUEST_RECEIVED, RESPONSE_SENT = 0, 1  # service_msgs/ServiceEventInfo
 
 
-def cell_config(root: Path) -> Path:
-    config = root / "cell.yaml"
-    config.write_text(
-        launcher.default_config_path()
-        .read_text()
-        .replace("bag_dir: bags", f"bag_dir: {root}/bags")
-        .replace("run_dir: runs", f"run_dir: {root}/runs")
-    )
-    return config
-
-
-def collect(root: Path, manifest: Path, *extra: str) -> subprocess.Popen:
+def collect(root: Path, config: Path, manifest: Path, *extra: str) -> subprocess.Popen:
     """Start one collect.py with its own cold caches (meshes, modes) under ``root``."""
     command = [
         sys.executable,
@@ -50,7 +38,7 @@ def collect(root: Path, manifest: Path, *extra: str) -> subprocess.Popen:
         "--object-set",
         str(manifest),
         "--config",
-        str(cell_config(root)),
+        str(config),
         *extra,
     ]
     env = {**os.environ, "VAMAT_CACHE_DIR": str(root / "cache")}
@@ -90,7 +78,7 @@ def where_it_goes(bag: Path) -> tuple[float, dict[str, float]]:
 
 @pytest.mark.benchmark
 @pytest.mark.timeout(3 * 3600)
-def test_collection_throughput_one_shard_against_two(tmp_path: Path) -> None:
+def test_collection_throughput_one_shard_against_two(tmp_path: Path, cell_config_under) -> None:
     count = int(os.environ.get("VAMAT_POOL_OBJECTS", "8"))
     manifest = tmp_path / "benchpool.yaml"
     manifest.write_text(f"seed: 11\ngenerated: {{prefix: benchpool, size: {count}, shares_of: study63}}\n")
@@ -99,10 +87,11 @@ def test_collection_throughput_one_shard_against_two(tmp_path: Path) -> None:
     for shards in (1, 2):
         root = tmp_path / f"shards{shards}"
         root.mkdir()
+        config = cell_config_under(root)
         started = time.perf_counter()
         finish(
             [
-                collect(root, manifest, "--chunk-size", chunk, "--shard", f"{k}/{shards}")
+                collect(root, config, manifest, "--chunk-size", chunk, "--shard", f"{k}/{shards}")
                 for k in range(shards)
             ]
         )

@@ -12,7 +12,6 @@ import yaml
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
-from vamat_cell import launcher
 from vamat_cell.core.bag_merge import BagMergeError, merge_bags
 from vamat_cell.core.bag_writer import BagWriter
 from vamat_cell.core.shards import Shard, chunk_objects
@@ -104,16 +103,10 @@ def sample_digests(bag: Path) -> dict[tuple[str, str, int], str]:
 
 
 @pytest.mark.graph
-def test_two_shards_on_dask_give_the_samples_of_one_unsharded_run(tmp_path: Path) -> None:
+def test_two_shards_on_dask_give_the_samples_of_one_unsharded_run(tmp_path: Path, cell_config_under) -> None:
     manifest = tmp_path / "twopool.yaml"
     manifest.write_text("seed: 7\ngenerated: {prefix: twopool, size: 2, shares_of: study63}\n")
-    config = tmp_path / "cell.yaml"
-    config.write_text(
-        launcher.default_config_path()
-        .read_text()
-        .replace("bag_dir: bags", f"bag_dir: {tmp_path}/bags")
-        .replace("run_dir: runs", f"run_dir: {tmp_path}/runs")
-    )
+    config = cell_config_under(tmp_path)
 
     def collect(*extra: str) -> str:
         result = subprocess.run(

@@ -40,14 +40,10 @@ def test_world_parameters_name_the_simulators_and_the_sampling() -> None:
     assert len(world["code_digest"]) == 64
 
 
-def test_complete_bags_are_reused_and_interrupted_ones_moved_aside(tmp_path: Path, monkeypatch) -> None:
-    config = tmp_path / "cell.yaml"
-    config.write_text(
-        launcher.default_config_path()
-        .read_text()
-        .replace("bag_dir: bags", f"bag_dir: {tmp_path}/bags")
-        .replace("run_dir: runs", f"run_dir: {tmp_path}/runs")
-    )
+def test_complete_bags_are_reused_and_interrupted_ones_moved_aside(
+    tmp_path: Path, monkeypatch, cell_config_under
+) -> None:
+    config = cell_config_under(tmp_path)
     base = launcher.LaunchOptions(config_path=config)
     collection = dataclasses.replace(COLLECTION, episodes_per_object=2)
     digest = world_digest(collection, MATERIALS)[:12]

@@ -31,6 +31,22 @@ REPO = Path(__file__).resolve().parents[2]
 CATEGORIES = ("cup", "board")
 
 
+def tiny_run(bag: Path, output: Path, modalities: str) -> list[str]:
+    """Return pretrain.py's arguments for one epoch at the smallest input size."""
+    return [
+        "--bags",
+        str(bag),
+        "--output",
+        str(output),
+        "--epochs",
+        "1",
+        "--input-size",
+        "64",
+        "--modalities",
+        modalities,
+    ]
+
+
 @pytest.fixture(scope="module")
 def pool_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
     bag = tmp_path_factory.mktemp("pool") / "bag"
@@ -41,20 +57,7 @@ def pool_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture(scope="module")
 def prior(pool_bag: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
     output = tmp_path_factory.mktemp("priors") / "tiny-prior"
-    args = pretrain_args().parse_args(
-        [
-            "--bags",
-            str(pool_bag),
-            "--output",
-            str(output),
-            "--epochs",
-            "1",
-            "--input-size",
-            "64",
-            "--modalities",
-            "vision,audio",
-        ]
-    )
+    args = pretrain_args().parse_args(tiny_run(pool_bag, output, "vision,audio"))
     assert pretrain_main(args) == 0
     return output
 
@@ -179,16 +182,7 @@ def test_two_process_ddp_pretraining_writes_one_prior(pool_bag: Path, tmp_path: 
             "--standalone",
             "--nproc_per_node=2",
             str(REPO / "scripts" / "pretrain.py"),
-            "--bags",
-            str(pool_bag),
-            "--output",
-            str(output),
-            "--epochs",
-            "1",
-            "--input-size",
-            "64",
-            "--modalities",
-            "touch",
+            *tiny_run(pool_bag, output, "touch"),
         ],
         cwd=tmp_path,
         env=env,
