@@ -27,7 +27,7 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "tests" / "vamat_classify"))
 from classify_synth import write_synthetic_bag  # noqa: E402
 
-REQUEST_RECEIVED, RESPONSE_SENT = 0, 1  # service_msgs/ServiceEventInfo
+REQUEST_RECEIVED, RESPONSE_SENT = 1, 2  # service_msgs/ServiceEventInfo
 
 
 def collect(root: Path, config: Path, manifest: Path, *extra: str) -> subprocess.Popen:
