@@ -59,7 +59,7 @@ class StudyCollection:
     chunk_size: int = 0  # objects per cell run and bag; 0: all objects in one run per repetition
 
     def settings(self) -> dict:
-        """Return what decides the bags' content (the unchunked default is left out, as before it existed)."""
+        """Return what decides the bags' content; an unchunked collection has no ``chunk_size`` in it."""
         return {
             key: list(value) if isinstance(value, tuple) else value
             for key, value in asdict(self).items()
