@@ -74,7 +74,7 @@ def gallery_poses(bounding_radius_m: float, views: int, vertical_fov_deg: float)
     """Return ``views`` optical-frame poses around the object, each framing its bounding sphere."""
     import numpy as np
 
-    from vamat_sensors.core.camera_model import look_at
+    from vamat_common.geometry import look_at
 
     distance = 1.1 * bounding_radius_m / math.sin(math.radians(vertical_fov_deg) / 2.0)
     poses = []

@@ -129,8 +129,8 @@ def resolve(args: argparse.Namespace) -> argparse.Namespace:
 
 def main(args: argparse.Namespace) -> int:
     from vamat_cell import launcher
-    from vamat_cell.collection import object_materials
     from vamat_cell.study_collection import CollectionError, StudyCollection, study_bags, world_digest
+    from vamat_cell.world_truth import object_materials
     from vamat_classify.core.dataset import DatasetError
 
     logging.basicConfig(
@@ -207,9 +207,9 @@ def recorded_seconds(bag: Path) -> float:
 
 def evaluate(args, settings, collection, materials, bags: list[Path], world: dict, stages: dict) -> Path:
     """Stages 2 and 3: run the folds (resumable under --work-dir) and write the report."""
-    from vamat_cell.collection import object_finishes
     from vamat_cell.core.code_digest import module_digest
     from vamat_cell.study_collection import world_parameters
+    from vamat_cell.world_truth import object_finishes
     from vamat_classify.study_report import write_study_report
     from vamat_classify.study_run import (
         FoldStore,

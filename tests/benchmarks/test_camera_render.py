@@ -14,9 +14,9 @@ import numpy as np
 import pybullet
 import pytest
 
+from vamat_common.geometry import look_at
 from vamat_sensors.core.camera_model import (
     PinholeIntrinsics,
-    look_at,
     opengl_projection_matrix,
     opengl_view_matrix,
 )

@@ -44,14 +44,15 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "tests" / "vamat_cell"))
 from cell_runs import ABORT, END, EPISODE_TOPIC, START, CellRun, collection_config, episode_settings, read_bag  # noqa: E402
 
-from vamat_cell.core.episodes import EpisodeSpec, SampleCounts, plan_episodes  # noqa: E402
-from vamat_classify.latched_inputs import LATCHED_INPUT_QOS  # noqa: E402
+from vamat_cell.core.episodes import EpisodeSpec, plan_episodes  # noqa: E402
+from vamat_cell.core.orchestrator_config import OrchestratorConfig  # noqa: E402
+from vamat_common.qos import CELL_STREAM_INPUT  # noqa: E402
 from vamat_msgs.msg import EpisodeEvent  # noqa: E402
 
 OBJECTS = [f"study63_{index:03d}" for index in range(6)]
 STRATEGIES = ["attention", "random"]
-COUNTS = {"attention": SampleCounts(4, 4), "random": SampleCounts(6, 6)}  # config/orchestrator.yaml
-TOUCH_FORCE_N, STRIKE_FORCE_N = 10.0, 5.0  # config/orchestrator.yaml
+COUNTS = OrchestratorConfig().counts  # the cell's defaults
+TOUCH_FORCE_N, STRIKE_FORCE_N = OrchestratorConfig().touch_force_n, OrchestratorConfig().strike_force_n
 RUN_SEED = 0
 PROBE_LIMITS = {"max_force_n": 100.0, "tolerance_m": 0.001}  # config/tactile.yaml, config/impact_audio.yaml
 TARGET_RATIO = 1.3
@@ -83,7 +84,7 @@ class InProcessCell:
         from vamat_sensors.core.tactile import TactileConfig, TactileSensor
 
         self.objects = load_object_set("study63")
-        self.planner = AttentionPlanner(PlannerConfig())  # = config/attention.yaml
+        self.planner = AttentionPlanner(PlannerConfig())  # the cell's defaults
         self.renderer = Renderer(RendererConfig())  # = config/camera.yaml
         self.sensor = TactileSensor(TactileConfig())  # = config/tactile.yaml
         self.modal_cache = ModalCache(None)  # the impact_audio node's default cache
@@ -272,7 +273,7 @@ def measure_round(variant: str, work_dir: Path, ros_client: object,
                  for flag in ("--set", f"{name}={json.dumps(value)}")]
     events: list[EpisodeEvent] = []  # this round's graph only (the episode ids repeat from round to round)
     subscription = ros_client.node.create_subscription(EpisodeEvent, EPISODE_TOPIC, events.append,
-                                                       LATCHED_INPUT_QOS)
+                                                       CELL_STREAM_INPUT)
     client = ros_client.node.create_client(Trigger, "/orchestrator/start_episode")
     cell = InProcessCell()
     run = CellRun(work_dir, ["--config", str(config), "--run-id", "bench", "--domain-id", str(domain_id),

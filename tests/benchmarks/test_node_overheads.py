@@ -37,9 +37,10 @@ def test_reading_an_announcement_against_converting_it() -> None:
     from rclpy.serialization import deserialize_message, serialize_message
     from std_msgs.msg import Header
 
+    from vamat_common.announcements import read_announcement
     from vamat_msgs.msg import ObjectInfo
     from vamat_sensors.core.object_library import load_object_set
-    from vamat_sensors.scene_conversions import object_info_msg, read_announcement
+    from vamat_sensors.scene_conversions import object_info_msg
 
     objects = load_object_set("study63")
     ratios = []

@@ -12,9 +12,9 @@ from vamat_attention import conversions
 from vamat_attention.core.overlay import saliency_overlay
 from vamat_attention.core.planner import Plan
 from vamat_attention.core.projection import SurfacePoints
+from vamat_common import conversions as sensor_conversions
+from vamat_common.geometry import look_at
 from vamat_msgs.srv import CaptureView
-from vamat_sensors import conversions as sensor_conversions
-from vamat_sensors.core.camera_model import look_at
 
 
 def make_plan() -> Plan:

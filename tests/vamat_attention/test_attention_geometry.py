@@ -17,7 +17,8 @@ from vamat_attention.core.projection import SurfacePoints, merge_points, project
 from vamat_attention.core.random_sampling import random_surface_points, random_viewpoints
 from vamat_attention.core.salient_points import non_maximum_suppression
 from vamat_attention.core.viewpoints import candidate_directions, search_viewpoints, visibility_matrix
-from vamat_sensors.core.camera_model import PinholeIntrinsics, look_at
+from vamat_common.geometry import look_at
+from vamat_sensors.core.camera_model import PinholeIntrinsics
 
 K = PinholeIntrinsics.from_vertical_fov(96, 96, 45.0).matrix
 

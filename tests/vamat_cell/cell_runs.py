@@ -24,9 +24,9 @@ import pytest
 import yaml
 
 from vamat_cell.collection import COLLECTION_NODES
-from vamat_cell.core.bag_reader import BagReader
 from vamat_cell.core.process_supervisor import group_members
 from vamat_cell.launcher import default_config_path
+from vamat_common.bag_reader import BagReader
 
 REPO = Path(__file__).resolve().parents[2]
 RUN_CELL = REPO / "scripts" / "run_cell.py"
@@ -78,10 +78,12 @@ class CellRun:
     cwd: Path
     args: list[str]
     lines: list[str] = field(default_factory=list)
+    env: dict[str, str] | None = None  # the launcher's environment (default: this process's)
 
     def __post_init__(self) -> None:
         self.process = subprocess.Popen([sys.executable, str(RUN_CELL), *self.args], cwd=self.cwd,
-                                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                                        env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                        text=True)
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()
 

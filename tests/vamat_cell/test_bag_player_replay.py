@@ -20,10 +20,10 @@ from cell_runs import run_cell  # noqa: E402
 from classify_synth import tiny_preprocess, write_synthetic_bag  # noqa: E402
 from test_playback import LATCHED, RELIABLE  # noqa: E402
 
-from vamat_cell.core.bag_reader import BagReader  # noqa: E402
 from vamat_cell.core.bag_writer import BagWriter  # noqa: E402
 from vamat_cell.core.playback import PlaybackReader, TopicSelection  # noqa: E402
 from vamat_cell.core.run_report import episode_results  # noqa: E402
+from vamat_common.bag_reader import BagReader  # noqa: E402
 
 RUN_TIMEOUT_S = 240.0
 

@@ -15,9 +15,9 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
 from vamat_cell.core.bag_metadata import QosProfile, qos_profiles_yaml
-from vamat_cell.core.bag_reader import BagReader, schema_types
 from vamat_cell.core.bag_writer import COMPRESSIONS, BagExistsError, BagWriter, BagWriterConfig, mcap_path
-from vamat_cell.core.message_definitions import (
+from vamat_common.bag_reader import BagReader, schema_types
+from vamat_common.message_definitions import (
     SEPARATOR,
     InterfaceType,
     MessageDefinitionError,

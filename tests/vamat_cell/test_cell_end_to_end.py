@@ -33,9 +33,9 @@ from cell_runs import (
 )
 from service_msgs.msg import ServiceEventInfo
 
-from vamat_cell.core.bag_reader import BagReader
 from vamat_cell.core.run_report import episode_results
 from vamat_cell.main_job import model_settings
+from vamat_common.bag_reader import BagReader
 
 pytestmark = [pytest.mark.graph, pytest.mark.timeout(900)]
 

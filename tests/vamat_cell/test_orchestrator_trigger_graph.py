@@ -13,7 +13,7 @@ import time
 import pytest
 from std_srvs.srv import Trigger
 
-from vamat_classify.latched_inputs import LATCHED_INPUT_QOS
+from vamat_common.qos import CELL_STREAM_INPUT
 from vamat_msgs.msg import EpisodeEvent
 
 OBJECTS = ["study63_000", "study63_001"]
@@ -36,7 +36,7 @@ def finished(events: list[EpisodeEvent]) -> list[str]:
 def test_each_episode_starts_when_triggered_and_only_then(start_node, ros_client) -> None:
     scene = start_node("vamat_sensors", "scene")
     scene.wait_for_log("ready", 60.0)
-    events = ros_client.subscribe(EpisodeEvent, "/cell/episode", LATCHED_INPUT_QOS)
+    events = ros_client.subscribe(EpisodeEvent, "/cell/episode", CELL_STREAM_INPUT)
     orchestrator = start_node("vamat_cell", "orchestrator", params=ORCHESTRATOR)
     orchestrator.wait_for_log("episode 1/2 (study63_000:random) waits", 60.0)
     client = ros_client.node.create_client(Trigger, SERVICE)

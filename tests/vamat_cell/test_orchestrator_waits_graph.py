@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import pytest
 
-from vamat_classify.latched_inputs import LATCHED_INPUT_QOS
+from vamat_common.qos import CELL_STREAM_INPUT
 from vamat_msgs.msg import EpisodeEvent, Sample
 
 WAIT_S = 3.0
@@ -31,7 +31,7 @@ def fusing_audio(start_node) -> None:
 @pytest.mark.graph
 def test_without_a_classifier_the_orchestrator_waits_and_names_it(fusing_audio, start_node,
                                                                    ros_client) -> None:
-    events = ros_client.subscribe(EpisodeEvent, "/cell/episode", LATCHED_INPUT_QOS)
+    events = ros_client.subscribe(EpisodeEvent, "/cell/episode", CELL_STREAM_INPUT)
     orchestrator = start_node("vamat_cell", "orchestrator", params=ORCHESTRATOR)
     orchestrator.wait_for_log("starting anyway", 60.0)
     warning = next(line for line in orchestrator.log().splitlines() if "starting anyway" in line)
@@ -43,8 +43,8 @@ def test_without_a_classifier_the_orchestrator_waits_and_names_it(fusing_audio, 
 @pytest.mark.graph
 def test_with_the_classifier_listening_the_first_episode_starts_without_waiting(fusing_audio, start_node,
                                                                                 ros_client) -> None:
-    ros_client.subscribe(Sample, "/cell/samples/audio", LATCHED_INPUT_QOS)  # the audio classifier
-    events = ros_client.subscribe(EpisodeEvent, "/cell/episode", LATCHED_INPUT_QOS)
+    ros_client.subscribe(Sample, "/cell/samples/audio", CELL_STREAM_INPUT)  # the audio classifier
+    events = ros_client.subscribe(EpisodeEvent, "/cell/episode", CELL_STREAM_INPUT)
     orchestrator = start_node("vamat_cell", "orchestrator", params=ORCHESTRATOR)
     orchestrator.wait_for_log("episode 1/1", 60.0)
     ros_client.wait_for(lambda: any(e.event == EpisodeEvent.START for e in events), 30.0, "a START")

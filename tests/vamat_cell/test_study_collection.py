@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 
 from vamat_cell import launcher, study_collection
-from vamat_cell.collection import object_materials
 from vamat_cell.study_collection import StudyCollection, study_bags, world_digest, world_parameters
+from vamat_cell.world_truth import object_materials
 
 MATERIALS = object_materials("study63", objects_per_material=1)
 COLLECTION = StudyCollection("trial", "study63", tuple(sorted(MATERIALS)))
@@ -37,7 +37,7 @@ def test_world_parameters_name_the_simulators_and_the_sampling() -> None:
         "vamat_attention/attention.yaml",
         "vamat_cell/orchestrator.yaml",
     } <= set(world["parameters"])
-    assert len(world["code_digest"]) == 64
+    assert len(world["code_digest"]) == 64 and len(world["sampling_code_digest"]) == 64
 
 
 def test_complete_bags_are_reused_and_interrupted_ones_moved_aside(

@@ -13,13 +13,26 @@ from typing import Any
 
 import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from vamat_classify.bags import vamat_typestore
 from vamat_classify.core.preprocess import PreprocessConfig
-from vamat_sensors.core.scene_object import MATERIALS
 
 AUDIO_RATE_HZ = 16000
 IMAGE_PX = 40
+#: The study's six materials, as test data: the classifiers learn their label set from the bags.
+MATERIALS: tuple[str, ...] = ("ceramic", "iron", "plastic", "polycarbonate", "steel", "wood")
+
+
+def installed_typestore() -> Any:
+    """Return a Jazzy typestore with the installed vamat_msgs registered, to write bags with."""
+    from ament_index_python.packages import get_package_share_directory
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    types: dict = {}
+    for path in sorted((Path(get_package_share_directory("vamat_msgs")) / "msg").glob("*.msg")):
+        types.update(get_types_from_msg(path.read_text(), f"vamat_msgs/msg/{path.stem}"))
+    store.register(types)
+    return store
 
 
 def tiny_preprocess(modality: str) -> PreprocessConfig:
@@ -31,7 +44,7 @@ def tiny_preprocess(modality: str) -> PreprocessConfig:
 
 def synthetic_image(material: int, rng: np.random.Generator, touch: bool = False) -> np.ndarray:
     hue = np.array([[220, 60, 60], [60, 60, 60], [60, 200, 60], [200, 200, 230], [150, 150, 170],
-                    [150, 90, 30]], dtype=np.float64)[material]
+                    [150, 90, 30], [40, 160, 230]], dtype=np.float64)[material % 7]
     y, x = np.mgrid[0:IMAGE_PX, 0:IMAGE_PX]
     stripes = np.sin(2 * np.pi * (material + 1) * (x if touch else x + y) / IMAGE_PX + rng.uniform(0, 6.3))
     noise = rng.normal(0, 12, (IMAGE_PX, IMAGE_PX, 3))
@@ -87,14 +100,15 @@ def object_info(store: Any, object_id: str, category: str, stamp_ns: int) -> Any
 
 def write_synthetic_bag(path: Path, *, objects_per_material: int = 3, samples_per_modality: int = 4,
                         seed: int = 0, strategies: tuple[str, ...] = ("random",),
-                        categories: tuple[str, ...] = ()) -> dict[str, str]:
+                        categories: tuple[str, ...] = (),
+                        materials: tuple[str, ...] = MATERIALS) -> dict[str, str]:
     """Write a bag with one episode per (object, strategy); return object id -> material.
 
     With ``categories``, each object is announced on scene/object, object k of a material in
     category ``categories[k % len(categories)]``.
     """
     rng = np.random.default_rng(seed)
-    store = vamat_typestore()
+    store = installed_typestore()
     truth: dict[str, str] = {}
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         conns = {name: writer.add_connection(topic, msgtype, typestore=store) for name, topic, msgtype in (
@@ -103,7 +117,7 @@ def write_synthetic_bag(path: Path, *, objects_per_material: int = 3, samples_pe
             ("object", "/scene/object", "vamat_msgs/msg/ObjectInfo"),
             *((m, f"/cell/samples/{m}", "vamat_msgs/msg/Sample") for m in ("vision", "touch", "audio")))}
         stamp = 10**9
-        for material_index, material in enumerate(MATERIALS):
+        for material_index, material in enumerate(materials):
             for k in range(objects_per_material):
                 object_id = f"synth_{material}_{k}"
                 truth[object_id] = material

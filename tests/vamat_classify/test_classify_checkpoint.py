@@ -7,12 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from classify_synth import MATERIALS
 
 from vamat_classify.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from vamat_classify.core.classifier import MaterialClassifier
 from vamat_classify.core.models import MaterialNet
 from vamat_classify.core.preprocess import PreprocessConfig
-from vamat_sensors.core.scene_object import MATERIALS
 
 
 def classifier_fields(modality: str = "touch") -> dict:

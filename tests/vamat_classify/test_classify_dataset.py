@@ -4,16 +4,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from classify_synth import write_synthetic_bag
+from classify_synth import MATERIALS, write_synthetic_bag
 
-from vamat_classify.bags import (
-    _bag_types,
-    _topic_role,
-    cache_entry,
-    load_bags,
-    read_bag,
-    vamat_typestore,
-)
+from vamat_classify.bags import _topic_role, cache_entry, load_bags, read_bag
 from vamat_classify.core.dataset import (
     DatasetError,
     ModalityDataset,
@@ -21,7 +14,7 @@ from vamat_classify.core.dataset import (
     split_by_object,
     stratified_group_folds,
 )
-from vamat_sensors.core.scene_object import MATERIALS
+from vamat_common.bag_reader import BagReader
 
 
 @pytest.fixture(scope="module")
@@ -104,7 +97,7 @@ def test_an_object_with_two_materials_is_refused() -> None:
 
 def test_a_bag_is_read_with_its_own_schemas_and_namespace(tmp_path: Path) -> None:
     from ament_index_python.packages import get_package_share_directory
-    from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+    from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
     share = Path(get_package_share_directory("vamat_msgs")) / "msg"
@@ -120,8 +113,7 @@ def test_a_bag_is_read_with_its_own_schemas_and_namespace(tmp_path: Path) -> Non
             n_audio=0, message="", future_field=1.5)
         writer.write(episode, 1, store.serialize_cdr(event, event.__msgtype__))
     assert all(len(d) == 0 for d in read_bag(tmp_path / "bag").values())  # no samples, no failure
-    with Reader(tmp_path / "bag") as reader:
-        reading = vamat_typestore(_bag_types(reader.connections))
-        (connection, _, raw), = reader.messages()
-        assert _topic_role(connection.topic) == "episode"
-        assert reading.deserialize_cdr(raw, connection.msgtype).future_field == 1.5
+    with BagReader(tmp_path / "bag") as reader:
+        (message,) = reader.messages()
+        assert _topic_role(message.topic) == "episode"
+        assert message.message.future_field == 1.5  # decoded with the bag's own schema

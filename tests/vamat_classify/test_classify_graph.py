@@ -14,8 +14,8 @@ from vamat_classify.core.dataset import object_materials, split_by_object
 from vamat_classify.core.experiment import train_classifier
 from vamat_classify.core.training import recipe
 from vamat_classify.latched_inputs import LATCHED_INPUT_QOS
+from vamat_common import conversions
 from vamat_msgs.msg import EpisodeEvent, MaterialDecision, MaterialVote, Sample
-from vamat_sensors import conversions
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 

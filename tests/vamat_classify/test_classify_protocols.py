@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from classify_synth import MATERIALS
 
 from vamat_classify.core.dataset import DatasetError, ModalityDataset
 from vamat_classify.core.protocols import fold_parts, fold_roles, object_folds, sample_folds, sample_key
-from vamat_sensors.core.scene_object import MATERIALS
 
 
 def dataset(objects_per_material: int = 4, samples: int = 5) -> ModalityDataset:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from classify_synth import AUDIO_RATE_HZ, synthetic_clip, synthetic_image
+from classify_synth import AUDIO_RATE_HZ, MATERIALS, synthetic_clip, synthetic_image
 
 from vamat_classify import study_run
 from vamat_classify.core.dataset import MODALITIES, ModalityDataset
@@ -22,7 +22,6 @@ from vamat_classify.pretraining import PretrainSettings, build_prior
 from vamat_classify.study_report import SECTIONS, write_study_report
 from vamat_classify.study_results import SUMMARY_COLUMNS, group_confusion
 from vamat_classify.study_run import FoldStore, StudySettings, TaskKey, make_splits, run_study_folds, tasks
-from vamat_sensors.core.scene_object import MATERIALS
 
 SETTINGS = StudySettings(folds=2, epochs=1, fusion_epochs=2, input_size="64")
 COUNTS = {"attention": 2, "random": 3}

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from classify_synth import tiny_preprocess, write_synthetic_bag
+from classify_synth import MATERIALS, tiny_preprocess, write_synthetic_bag
 from evaluate import get_args_parser as evaluate_args
 from evaluate import main as evaluate_main
 from torch.utils.data import WeightedRandomSampler
@@ -14,6 +14,8 @@ from train import get_args_parser as train_args
 from train import main as train_main
 
 from vamat_classify.bags import read_bag
+from vamat_classify.checkpoint import load_checkpoint
+from vamat_classify.core.classifier import MaterialClassifier
 from vamat_classify.core.dataset import ModalityDataset, object_materials, split_by_object
 from vamat_classify.core.experiment import train_classifier
 from vamat_classify.core.fusion import (
@@ -135,3 +137,22 @@ def test_early_stopping_keeps_the_best_validation_epoch() -> None:
     losses = [h.val_loss for h in result.history]
     assert len(result.history) < 10 and result.best_epoch == int(np.argmin(losses)) + 1
     assert len(result.history) == result.best_epoch + 2
+
+
+def test_a_seventh_material_in_the_bags_trains_a_seven_way_classifier(tmp_path: Path) -> None:
+    """The label set is data: a bag with glass beside the study's six trains and fuses seven labels."""
+    materials = (*MATERIALS, "glass")
+    bag = tmp_path / "seven"
+    write_synthetic_bag(bag, objects_per_material=3, samples_per_modality=2, seed=3, materials=materials)
+    args = train_args().parse_args([
+        "--bag", str(bag), "--cache-dir", str(tmp_path / "cache"), "--modality", "vision", "touch",
+        "--input-size", "cpu", "--epochs", "1", "--n-splits", "3", "--batch-size", "8", "--fusion",
+        "--fusion-epochs", "2", "--output-dir", str(tmp_path / "train"), "--run-name", "r"])
+    train_main(args)
+    run = tmp_path / "train" / "r"
+    payloads = {m: load_checkpoint(run / m / "checkpoint.pt") for m in ("vision", "touch", "fusion")}
+    for payload in payloads.values():
+        assert payload["labels"] == sorted(materials)
+    classifier = MaterialClassifier.from_checkpoint(payloads["vision"])
+    image = read_bag(bag)["vision"].inputs[0]
+    assert classifier.classify(image).probabilities.shape == (7,)

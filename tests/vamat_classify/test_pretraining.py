@@ -62,12 +62,12 @@ def prior(pool_bag: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
     return output
 
 
-def dataset(categories: list[str]) -> ModalityDataset:
+def dataset(categories: list[str], materials: tuple[str, ...] = ("wood",)) -> ModalityDataset:
     data = ModalityDataset("vision")
     for i, category in enumerate(categories):
         data.append(
             np.zeros((4, 4, 3), np.uint8),
-            material="wood",
+            material=materials[i % len(materials)],
             object_id=f"o{i}",
             episode_id=f"e{i}",
             strategy="random",
@@ -86,8 +86,11 @@ def test_the_bag_gives_every_sample_its_category(pool_bag: Path) -> None:
 
 
 def test_category_labels_never_include_a_material_name() -> None:
+    """The materials are the data's own label set: a category naming one of them is refused."""
     with pytest.raises(DatasetError, match="name a material"):
-        category_labels(dataset(["cup", "steel_pan"]))
+        category_labels(dataset(["cup", "steel_pan"], materials=("wood", "steel")))
+    with pytest.raises(DatasetError, match="name a material"):
+        category_labels(dataset(["glass_jar", "cup"], materials=("glass", "wood")))
     with pytest.raises(DatasetError, match="no category"):
         category_labels(dataset(["cup", ""]))
 

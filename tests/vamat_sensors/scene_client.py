@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import trimesh
 
+from vamat_common import conversions
+from vamat_common.qos import LATCHED
 from vamat_msgs.msg import ObjectInfo
-from vamat_sensors import conversions
-from vamat_sensors.sensor_node import LATCHED
 
 
 def announced_mesh(ros_client, object_id: str, timeout_s: float = 30.0) -> trimesh.Trimesh:

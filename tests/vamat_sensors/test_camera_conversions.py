@@ -5,8 +5,10 @@ import pytest
 from geometry_msgs.msg import Point, Pose, Quaternion
 from std_msgs.msg import Header
 
-from vamat_sensors import camera_conversions, conversions
-from vamat_sensors.core.camera_model import CameraPoseError, PinholeIntrinsics, look_at
+from vamat_common import conversions
+from vamat_common.geometry import look_at
+from vamat_sensors import camera_conversions
+from vamat_sensors.core.camera_model import CameraPoseError, PinholeIntrinsics
 
 
 def test_camera_info_is_an_undistorted_pinhole_matching_the_intrinsics() -> None:

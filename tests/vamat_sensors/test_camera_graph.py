@@ -8,9 +8,9 @@ import pytest
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
 from sensor_msgs.msg import CameraInfo, Image
 
+from vamat_common import conversions
+from vamat_common.geometry import look_at
 from vamat_msgs.srv import CaptureView, LoadObject
-from vamat_sensors import conversions
-from vamat_sensors.core.camera_model import look_at
 
 OBJECT_ID = "study63_001"
 TOPICS = {"camera/color/image_raw": Image, "camera/color/camera_info": CameraInfo,

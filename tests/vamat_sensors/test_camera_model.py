@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
+from vamat_common.geometry import look_at
 from vamat_sensors.core.camera_model import (
     CameraPoseError,
     PinholeIntrinsics,
     depth_buffer_to_metric,
-    look_at,
     opengl_projection_matrix,
     opengl_view_matrix,
     pose_from_position_quaternion,

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from scene_client import announced_mesh
 
+from vamat_common import conversions
 from vamat_msgs.msg import AudioClip
 from vamat_msgs.srv import ImpactProbe, LoadObject
-from vamat_sensors import conversions
 
 OBJECT_ID = "study63_003"  # a ceramic plate: a small model, analysed in a few seconds
 DOWN = np.array([0.0, 0.0, -1.0])

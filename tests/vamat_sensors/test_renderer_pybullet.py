@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from camera_test_objects import SHAPES, make_object
 
-from vamat_sensors.core.camera_model import CameraPoseError, look_at
+from vamat_common.geometry import look_at
+from vamat_sensors.core.camera_model import CameraPoseError
 from vamat_sensors.core.renderer import (
     Renderer,
     RendererConfig,

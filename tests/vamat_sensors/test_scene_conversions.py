@@ -5,9 +5,10 @@ import pytest
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Header
 
-from vamat_sensors.conversions import ConversionError, msg_to_mesh
+from vamat_common.announcements import read_announcement, read_object_mesh
+from vamat_common.conversions import ConversionError, msg_to_mesh
 from vamat_sensors.core.object_library import load_object_set
-from vamat_sensors.scene_conversions import object_info_msg, read_announcement, read_object_mesh
+from vamat_sensors.scene_conversions import object_info_msg
 
 
 @pytest.fixture(scope="module")

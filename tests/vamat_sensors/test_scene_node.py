@@ -10,9 +10,9 @@ pytestmark = pytest.mark.graph
 def test_scene_lists_loads_and_publishes(start_node, ros_client, tmp_path: Path) -> None:
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+    from vamat_common import conversions
     from vamat_msgs.msg import MaterialLabel, ObjectInfo
     from vamat_msgs.srv import ListObjects, LoadObject
-    from vamat_sensors import conversions
 
     scene = start_node("vamat_sensors", "scene", params={"object_set": "study63"},
                        env={"VAMAT_CACHE_DIR": str(tmp_path / "cache")})

@@ -11,8 +11,8 @@ from scene_client import announced_mesh
 from sensor_msgs.msg import Image
 from service_msgs.msg import ServiceEventInfo
 
+from vamat_common import conversions
 from vamat_msgs.srv import LoadObject, TactileProbe
-from vamat_sensors import conversions
 
 pytest.importorskip("vamat_sensors.core.probe_request",
                     reason="the tactile node validates probes with core/probe_request.py (issue 4)")

@@ -13,8 +13,12 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>shape_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
-  <exec_depend>vamat_sensors</exec_depend>
+  <exec_depend>vamat_common</exec_depend>
   <exec_depend>vamat_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-trimesh</exec_depend>
 
   <export>
     <build_type>ament_python</build_type>

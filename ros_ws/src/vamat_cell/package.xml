@@ -15,10 +15,15 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>service_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>vamat_common</exec_depend>
   <exec_depend>vamat_msgs</exec_depend>
-  <!-- the main job trains and reports with these; the nodes themselves do not import them -->
-  <exec_depend>vamat_sensors</exec_depend>
   <exec_depend>vamat_classify</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <!-- pip-only, pinned in requirements/python.txt: rosbags, mcap, dask[distributed] -->
 
   <export>
     <build_type>ament_python</build_type>

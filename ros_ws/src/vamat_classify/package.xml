@@ -14,9 +14,18 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>python3-sklearn</exec_depend>
-  <exec_depend>vamat_sensors</exec_depend>
+  <exec_depend>vamat_common</exec_depend>
   <exec_depend>vamat_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-sklearn</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-torch</exec_depend>
+  <exec_depend>python3-torchvision</exec_depend>
+  <!-- pip-only, pinned in requirements/python.txt: rosbags, mcap -->
 
   <export>
     <build_type>ament_python</build_type>

@@ -26,6 +26,7 @@ setup(
             "camera = vamat_sensors.camera_node:main",
             "tactile = vamat_sensors.tactile_node:main",
             "impact_audio = vamat_sensors.impact_audio_node:main",
+            "object_set_info = vamat_sensors.object_set_info:main",
         ],
     },
 )

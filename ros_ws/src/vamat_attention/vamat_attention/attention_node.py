@@ -9,17 +9,15 @@ runs in the executor's (main) thread, where it runs fastest.
 
 from __future__ import annotations
 
+import sys
 import traceback
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
-import rclpy
 import trimesh
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_system_default
+from rclpy.qos import qos_profile_system_default
 from rclpy.service_introspection import ServiceIntrospectionState
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
@@ -35,47 +33,34 @@ from vamat_attention.core.planner import (
     PlanningError,
     bounding_radius,
 )
+from vamat_common import conversions as common_conversions
+from vamat_common.announcements import read_object_mesh, wrong_object
+from vamat_common.conversions import ConversionError
+from vamat_common.nodes import declare_parameters, spin_node
+from vamat_common.parameters import config_from_parameters, described, parameter_table
+from vamat_common.qos import LATCHED
 from vamat_msgs.msg import InterestPoints, ObjectInfo, Viewpoints
 from vamat_msgs.srv import CaptureView, PlanSampling
-from vamat_sensors import conversions as sensor_conversions
-from vamat_sensors.conversions import ConversionError
-from vamat_sensors.core.scene_object import wrong_object
-from vamat_sensors.scene_conversions import read_object_mesh
-
-#: Every parameter: name -> (default, description). Defaults also live in config/attention.yaml.
-PARAMETERS: dict[str, tuple[object, str]] = {
-    "camera_service": ("camera/capture", "CaptureView service the exploration views come from"),
-    "capture_timeout_s": (10.0, "longest wait for one capture (and for the camera to appear), s"),
-    "frame_id": ("object", "frame of the published points, viewpoints and markers"),
-    "exploration_views": (6, "captures taken by the attention strategy before planning"),
-    "exploration_elevations_deg": ([25.0, -25.0], "elevations cycled over the exploration views, deg"),
-    "view_distance_factor": (3.0, "camera distance of exploration and planned views / bounding radius"),
-    "viewpoint_step_deg": (5.0, "azimuth and elevation step of the Algorithm 1 candidate grid, deg"),
-    "min_viewpoint_separation_deg": (30.0, "chosen viewpoints are at least this far apart, deg"),
-    "nms_window_px": (21, "side of the non-maximum suppression window, px"),
-    "points_per_view": (12, "salient pixels taken from each exploration view"),
-    "min_saliency_fraction": (0.05, "NMS stops below this fraction of a view's peak saliency"),
-    "mask_erosion_px": (2, "salient pixels lie at least this far inside the object's silhouette, px"),
-    "merge_distance_m": (0.004, "interest points from different views closer than this are fused, m"),
-    "projection": ("perspective", "pixel to surface rays: perspective or orthographic (the paper's reading)"),
-    "weights": ("ssim", "feature weights: ssim (structural similarity) or equal"),
-    "ssim_iterations": (3, "refinements of the SSIM reference map"),
-    "curvature_source": ("mesh", "curvature map from the object mesh (Lee et al.) or from the depth image"),
-}
 
 
 @dataclass(frozen=True)
 class AttentionNodeConfig:
-    """What the attention node is started with."""
+    """What the attention node is started with: its own settings and the planner's."""
 
-    planner: PlannerConfig
-    camera_service: str
-    capture_timeout_s: float
-    frame_id: str
+    camera_service: str = described("camera/capture", "CaptureView service the exploration views come from")
+    capture_timeout_s: float = described(
+        10.0, "longest wait for one capture (and for the camera to appear), s")
+    frame_id: str = described("object", "frame of the published points, viewpoints and markers")
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
 
     def __post_init__(self) -> None:
         if not self.camera_service or not self.frame_id or self.capture_timeout_s <= 0:
             raise ValueError("camera_service and frame_id must be set and capture_timeout_s > 0")
+
+
+#: Every parameter: name -> (default, description), from the two configs.
+PARAMETERS: dict[str, tuple[object, str]] = {
+    **parameter_table(AttentionNodeConfig), **parameter_table(PlannerConfig)}
 
 
 class AttentionNode(Node):
@@ -83,28 +68,20 @@ class AttentionNode(Node):
 
     def __init__(self) -> None:
         super().__init__("attention")
-        for name, (default, description) in PARAMETERS.items():
-            descriptor = ParameterDescriptor(description=description, read_only=True)
-            self.declare_parameter(name, default, descriptor)
-        value = {name: self.get_parameter(name).value for name in PARAMETERS}
-        planner_fields = {k: v for k, v in value.items()
-                          if k not in ("camera_service", "capture_timeout_s", "frame_id")}
-        planner_fields["exploration_elevations_deg"] = tuple(planner_fields["exploration_elevations_deg"])
-        self.config = AttentionNodeConfig(PlannerConfig(**planner_fields), value["camera_service"],
-                                          float(value["capture_timeout_s"]), value["frame_id"])
+        values = declare_parameters(self, PARAMETERS)
+        self.config = config_from_parameters(
+            AttentionNodeConfig, values, planner=config_from_parameters(PlannerConfig, values))
         self._planner = AttentionPlanner(self.config.planner)
         self._object: tuple[str, trimesh.Trimesh] | None = None  # (object_id, mesh)
 
         self._io_group = ReentrantCallbackGroup()  # camera answers and timers, served while a plan awaits
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.create_subscription(ObjectInfo, "scene/object", self._on_object, latched,
+        self.create_subscription(ObjectInfo, "scene/object", self._on_object, LATCHED,
                                  callback_group=self._io_group, raw=True)
         self._camera = self.create_client(CaptureView, self.config.camera_service,
                                           callback_group=self._io_group)
-        self._points_pub = self.create_publisher(InterestPoints, "attention/interest_points", latched)
-        self._viewpoints_pub = self.create_publisher(Viewpoints, "attention/viewpoints", latched)
-        self._markers_pub = self.create_publisher(MarkerArray, "attention/markers", latched)
+        self._points_pub = self.create_publisher(InterestPoints, "attention/interest_points", LATCHED)
+        self._viewpoints_pub = self.create_publisher(Viewpoints, "attention/viewpoints", LATCHED)
+        self._markers_pub = self.create_publisher(MarkerArray, "attention/markers", LATCHED)
         self._saliency_pub = self.create_publisher(Image, "attention/saliency", 10)
         self._service = self.create_service(PlanSampling, "attention/plan", self._on_plan,
                                             callback_group=MutuallyExclusiveCallbackGroup())
@@ -174,7 +151,7 @@ class AttentionNode(Node):
         if not self._camera.wait_for_service(timeout_sec=timeout):
             raise PlanningError(f"camera service {self.config.camera_service} is not available")
         futures = [self._camera.call_async(CaptureView.Request(
-            camera_pose=sensor_conversions.matrix_to_pose(pose), seed=view_seed, object_id=object_id))
+            camera_pose=common_conversions.matrix_to_pose(pose), seed=view_seed, object_id=object_id))
             for pose, view_seed in self._planner.exploration_requests(mesh, seed)]
         self._planner.prepare(mesh)  # while the camera renders the first view
         deadline = self.create_timer(timeout, lambda: [future.cancel() for future in futures],
@@ -206,24 +183,14 @@ class AttentionNode(Node):
             self._markers_pub.publish(conversions.plan_markers(plan, header, 0.05 * radius_m, 0.5 * radius_m))
             for view in plan.views:
                 overlay = saliency_overlay(view.capture.rgb, view.saliency, view.pixels)
-                self._saliency_pub.publish(sensor_conversions.image_to_msg(overlay, "rgb8", header))
+                self._saliency_pub.publish(common_conversions.image_to_msg(overlay, "rgb8", header))
         except Exception:  # a node never dies of a request, nor of showing its answer
             self.get_logger().error(f"publishing the plan failed:\n{traceback.format_exc()}")
 
 
-def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = AttentionNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+def main(args: list[str] | None = None) -> int:
+    return spin_node(AttentionNode, args)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -8,9 +8,9 @@ from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from vamat_attention.core.planner import Capture, Plan
+from vamat_common import conversions
 from vamat_msgs.msg import InterestPoints, Viewpoints
 from vamat_msgs.srv import CaptureView
-from vamat_sensors import conversions
 
 
 def capture_from_response(response: CaptureView.Response) -> Capture:

@@ -10,19 +10,17 @@ going on, so that a replay as fast as possible decides exactly what the live run
 from __future__ import annotations
 
 import sys
-import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from vamat_cell.core.bag_reader import BagReadError
+from vamat_cell.core.decisions import DecisionBoard
 from vamat_cell.core.playback import (
     CELL_LATCHED,
     DEFAULT_TOPICS,
@@ -32,7 +30,11 @@ from vamat_cell.core.playback import (
     PlaybackTopic,
     TopicSelection,
 )
-from vamat_cell.recorder_node import resolve_message_class
+from vamat_cell.spinning import SpinningThread
+from vamat_common.bag_reader import BagReadError
+from vamat_common.message_definitions import resolve_message_class
+from vamat_common.nodes import declare_parameters
+from vamat_common.qos import VOTES
 from vamat_msgs.msg import EpisodeEvent, MaterialDecision
 
 #: Exit status when the bag cannot be replayed (missing, unreadable, no wanted topic).
@@ -76,10 +78,9 @@ class BagPlayerNode(Node):
         self.reader = PlaybackReader(self.config.bag, self.config.topics)
         self._outputs = {topic.topic: self._create_publisher(topic)
                             for topic in self.reader.playback_topics}
-        self._decided: set[str] = set()
-        self._decision_arrived = threading.Condition()
-        self.create_subscription(MaterialDecision, "fusion/decision", self._on_decision,
-                                 QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        self._decisions = DecisionBoard()
+        self.create_subscription(MaterialDecision, "fusion/decision",
+                                 lambda msg: self._decisions.post(msg.episode_id, msg), VOTES)
         names = ", ".join(self._outputs)
         self.get_logger().info(f"replaying {names} of {self.reader.path} at rate {self.config.rate or 'max'}")
 
@@ -98,9 +99,7 @@ class BagPlayerNode(Node):
             "queue_depth": (1000, "keep-last depth of every publisher, messages"),
             "exit_when_done": (True, "exit (status 0) once every message is published"),
         }
-        for name, (default, description) in parameters.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=description))
-        value = {name: self.get_parameter(name).value for name in parameters}
+        value = declare_parameters(self, parameters)
         return BagPlayerConfig(
             bag=Path(value["bag"]), rate=float(value["rate"]), topics=TopicSelection(tuple(value["topics"])),
             subscriber_timeout_s=float(value["subscriber_timeout_s"]),
@@ -167,49 +166,34 @@ class BagPlayerNode(Node):
             time.sleep(0.05)
 
     def _wait_for_decision(self, episode_id: str) -> None:
-        deadline = time.monotonic() + self.config.decision_timeout_s
-        with self._decision_arrived:
-            while episode_id not in self._decided:
-                remaining = deadline - time.monotonic()
-                if remaining <= 0 or not self._decision_arrived.wait(remaining):
-                    self.get_logger().warning(f"no decision for {episode_id} within "
-                                              f"{self.config.decision_timeout_s} s; going on")
-                    return
-
-    def _on_decision(self, msg: MaterialDecision) -> None:
-        with self._decision_arrived:
-            self._decided.add(msg.episode_id)
-            self._decision_arrived.notify_all()
+        if self._decisions.wait(episode_id, self.config.decision_timeout_s) is None:
+            self.get_logger().warning(f"no decision for {episode_id} within "
+                                      f"{self.config.decision_timeout_s} s; going on")
 
 
 def main(args: list[str] | None = None) -> int:
     rclpy.init(args=args)
     node = None
-    executor = MultiThreadedExecutor()
-    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinning = SpinningThread(MultiThreadedExecutor())
     exit_code = 0
     try:
         node = BagPlayerNode()
-        executor.add_node(node)
-        spinner.start()
+        spinning.start(node)
         node.play()
         if not node.config.exit_when_done:
-            spinner.join()
+            spinning.join()
     except (BagReadError, PlaybackError, ValueError, OSError) as error:
         rclpy.logging.get_logger("bag_player").error(f"cannot replay: {error}")
         exit_code = EXIT_BAD_BAG
     except (KeyboardInterrupt, ExternalShutdownException):
         exit_code = EXIT_INTERRUPTED
     finally:
-        # Stop the executor's thread before the node goes: a node destroyed under a spinning
-        # executor aborts the process.
-        executor.shutdown()
-        if spinner.is_alive():
-            spinner.join()
+        spinning.stop()  # before the node goes: a node destroyed under a spinning executor aborts
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
     return exit_code
+
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -22,31 +22,6 @@ COLLECTION_NODES = ("recorder", "scene", "camera", "tactile", "impact_audio", "a
 SIMULATORS = ("scene", "camera", "tactile", "impact_audio")
 
 
-def object_materials(object_set: str, objects_per_material: int = 0) -> dict[str, str]:
-    """Return the material of every object of ``object_set`` (or of the first N of each material)."""
-    from vamat_sensors.core.object_library import load_object_set
-
-    materials = {object_id: item.material for object_id, item in load_object_set(object_set).items()}
-    if objects_per_material <= 0:
-        return materials
-    kept: dict[str, int] = {}
-    subset = {}
-    for object_id in sorted(materials):
-        material = materials[object_id]
-        if kept.get(material, 0) < objects_per_material:
-            kept[material] = kept.get(material, 0) + 1
-            subset[object_id] = material
-    return subset
-
-
-def object_finishes(object_set: str, objects: Sequence[str]) -> dict[str, str]:
-    """Return the surface finish of each of ``objects``: the world's truth, which only reports may read."""
-    from vamat_sensors.core.object_library import load_object_set
-
-    items = load_object_set(object_set)
-    return {object_id: items[object_id].surface.kind for object_id in objects}
-
-
 def episode_settings(
     object_set: str, objects: Sequence[str], strategies: Sequence[str], seed: int
 ) -> tuple[str, ...]:

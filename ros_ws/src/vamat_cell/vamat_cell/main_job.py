@@ -22,8 +22,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from vamat_cell import launcher
-from vamat_cell.collection import collect, episode_settings, object_materials
+from vamat_cell.collection import collect, episode_settings
 from vamat_cell.core.run_report import EpisodeResult, episode_results, format_table
+from vamat_cell.world_truth import object_materials
 
 logger = logging.getLogger("vamat_cell.main_job")
 
@@ -182,7 +183,7 @@ def replay(options: launcher.LaunchOptions, replayed_bag: Path, models: Path | N
 
     The classifiers use ``models`` unless the caller's own settings name checkpoints.
     """
-    from vamat_cell.core.bag_reader import BagReadError
+    from vamat_common.bag_reader import BagReadError
 
     if not replayed_bag.exists():
         raise launcher.CellConfigError(f"--replay {replayed_bag}: no such bag")

@@ -17,8 +17,8 @@ import logging
 from pathlib import Path
 
 from vamat_cell import launcher
-from vamat_cell.collection import object_materials
 from vamat_cell.study_collection import StudyCollection, world_digest
+from vamat_cell.world_truth import object_materials
 
 logger = logging.getLogger(__name__)
 

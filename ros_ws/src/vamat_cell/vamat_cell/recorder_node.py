@@ -8,7 +8,6 @@ closed cleanly (MCAP summary, ``metadata.yaml``) on SIGINT/SIGTERM.
 from __future__ import annotations
 
 import functools
-import importlib
 import sys
 import time
 from dataclasses import dataclass
@@ -25,8 +24,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from vamat_cell.core.bag_metadata import QosProfile
 from vamat_cell.core.bag_writer import BagExistsError, BagWriter, BagWriterConfig
-from vamat_cell.core.message_definitions import MessageDefinitionError
 from vamat_cell.core.topic_selection import SubscriptionQos, TopicFilter, adapted_qos
+from vamat_common.message_definitions import MessageDefinitionError, resolve_message_class
 
 #: Exit status when the run directory exists already (nothing was recorded).
 EXIT_BAG_EXISTS = 2
@@ -52,12 +51,6 @@ class RecorderConfig:
     @property
     def bag_dir(self) -> Path:
         return self.output_dir / self.run_id
-
-
-def resolve_message_class(type_name: str) -> type:
-    """Import the Python class of ``pkg/msg/T`` or ``pkg/srv/S_Event`` (no rosidl_runtime_py here)."""
-    package, kind, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{package}.{kind}"), name)
 
 
 def offered_profile(qos: QoSProfile) -> QosProfile:

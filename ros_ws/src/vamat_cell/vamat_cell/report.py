@@ -19,7 +19,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from vamat_cell.core.bag_reader import BagReader  # noqa: E402
 from vamat_cell.core.run_report import (  # noqa: E402
     EPISODE_TYPE,
     MODALITIES,
@@ -27,6 +26,7 @@ from vamat_cell.core.run_report import (  # noqa: E402
     accuracy_by_strategy,
     format_table,
 )
+from vamat_common.bag_reader import BagReader  # noqa: E402
 
 logger = logging.getLogger(__name__)
 
@@ -67,9 +67,8 @@ def confusion_figures(results: Sequence[EpisodeResult], out_dir: Path) -> list[P
     """Plot one confusion matrix per strategy and decision source (fusion, then each modality)."""
     from vamat_classify.core.evaluation import confusion_matrix
     from vamat_classify.core.plots import plot_confusion_matrix
-    from vamat_sensors.core.scene_object import MATERIALS
-
-    index = {label: i for i, label in enumerate(MATERIALS)}
+    labels = sorted({r.truth for r in results if r.truth} | {r.predicted for r in results if r.predicted})
+    index = {label: i for i, label in enumerate(labels)}
     figures = []
     for strategy in sorted({r.strategy for r in results}):
         for source in ("fusion", *MODALITIES):
@@ -82,12 +81,12 @@ def confusion_figures(results: Sequence[EpisodeResult], out_dir: Path) -> list[P
             if not pairs:
                 continue
             matrix = confusion_matrix(
-                [index[t] for t, _ in pairs], [index[p] for _, p in pairs], len(MATERIALS)
+                [index[t] for t, _ in pairs], [index[p] for _, p in pairs], len(labels)
             )
             figures.append(
                 plot_confusion_matrix(
                     matrix,
-                    MATERIALS,
+                    labels,
                     f"{source}, {strategy} sampling",
                     out_dir / f"confusion_{strategy}_{source}.png",
                 )
@@ -97,7 +96,7 @@ def confusion_figures(results: Sequence[EpisodeResult], out_dir: Path) -> list[P
 
 def saliency_figures(bag: Path, out_dir: Path) -> dict[str, Path]:
     """Draw, per attention episode, its first saliency overlay beside its chosen 3D points."""
-    from vamat_sensors.conversions import msg_to_image
+    from vamat_common.conversions import msg_to_image
 
     windows: dict[str, list[int]] = {}
     overlays: list[tuple[int, object]] = []

@@ -28,17 +28,19 @@ from tqdm import tqdm
 
 from vamat_cell import launcher
 from vamat_cell.collection import collect, episode_settings
-from vamat_cell.core.code_digest import code_digest
+from vamat_cell.core.code_digest import code_digest, module_digest
 from vamat_cell.core.shards import Shard, chunk_objects
 
 logger = logging.getLogger(__name__)
 
 #: Packages whose code makes the world the study samples (what a bag depends on) ...
-WORLD_PACKAGES = ("vamat_sensors", "vamat_attention", "vamat_msgs")
+WORLD_PACKAGES = ("vamat_sensors", "vamat_attention", "vamat_common", "vamat_msgs")
 #: ... and those whose parameter files do.
 CONFIG_PACKAGES = ("vamat_sensors", "vamat_attention")
-#: The orchestrator's parameters decide the samples too (counts, forces, seeds).
+#: The orchestrator's parameters decide the samples too (counts, forces, seeds): the file that sets
+#: them in the cell, and the module that holds their defaults.
 SAMPLING_CONFIG = ("vamat_cell", "orchestrator.yaml")
+SAMPLING_DEFAULTS = "vamat_cell.core.orchestrator_config"
 REPETITION_SEED_STRIDE = 1000
 
 
@@ -86,6 +88,7 @@ def world_parameters(collection: StudyCollection, materials: dict[str, str]) -> 
         "materials": dict(sorted(Counter(materials[o] for o in collection.objects).items())),
         "parameters": configs,
         "code_digest": code_digest(WORLD_PACKAGES),
+        "sampling_code_digest": module_digest(SAMPLING_DEFAULTS),
     }
 
 

@@ -4,8 +4,8 @@ Every ``cell/samples/<modality>`` message becomes a sample labelled through its 
 EpisodeEvent START names the episode's object, ``scene/ground_truth`` (MaterialLabel) names
 the object's material and ``scene/object`` (ObjectInfo) its household category, the label of
 material-free pretraining. Only this offline path reads ground truth; no node does. Bags are read
-with rosbags (no ROS install needed); vamat types are registered from the bag's own schemas,
-or from the installed .msg files when a bag lacks them.
+with ``vamat_common.bag_reader`` (no ROS install needed), which decodes vamat types from the
+bag's own schemas.
 """
 
 from __future__ import annotations
@@ -17,47 +17,15 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from rosbags.interfaces import MessageDefinitionFormat
-from rosbags.rosbag2 import Reader
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from vamat_classify.conversions import sample_array
-from vamat_classify.core.dataset import MODALITIES, ModalityDataset
+from vamat_classify.core.dataset import MODALITIES, ModalityDataset, with_label_set
+from vamat_common.bag_reader import BagReader
 
 LOGGER = logging.getLogger(__name__)
 EPISODE_START = 0
 #: Bump when what ``read_bag`` extracts changes, so that older cache entries are not reused.
-CACHE_FORMAT = 2
-
-
-def vamat_typestore(bag_types: dict | None = None) -> Any:
-    """Return a Jazzy typestore with vamat_msgs registered: ``bag_types`` first, the rest from .msg files.
-
-    A bag's own schemas win, so a bag recorded before the contract grew still deserialises.
-    """
-    from ament_index_python.packages import get_package_share_directory
-
-    store = get_typestore(Stores.ROS2_JAZZY)
-    types: dict = dict(bag_types or {})
-    for path in sorted((Path(get_package_share_directory("vamat_msgs")) / "msg").glob("*.msg")):
-        name = f"vamat_msgs/msg/{path.stem}"
-        if name not in types:
-            types.update(get_types_from_msg(path.read_text(), name))
-    store.register(types)
-    return store
-
-
-def _bag_types(connections: Sequence[Any]) -> dict:
-    """Parse the message definitions a bag carries for its non-standard types."""
-    standard = get_typestore(Stores.ROS2_JAZZY).fielddefs
-    types: dict = {}
-    for connection in connections:
-        msgdef = getattr(connection, "msgdef", None)
-        if (connection.msgtype not in standard and msgdef is not None and msgdef.data
-                and msgdef.format == MessageDefinitionFormat.MSG):
-            parsed = get_types_from_msg(msgdef.data, connection.msgtype)
-            types.update({k: v for k, v in parsed.items() if k not in standard})
-    return types
+CACHE_FORMAT = 3
 
 
 def _topic_role(topic: str) -> str | None:
@@ -81,12 +49,10 @@ def read_bag(path: Path) -> dict[str, ModalityDataset]:
     materials: dict[str, str] = {}
     categories: dict[str, str] = {}
     pending: list[tuple[str, Any, np.ndarray, int]] = []
-    with Reader(Path(path)) as reader:
-        wanted = [c for c in reader.connections if _topic_role(c.topic)]
-        store = vamat_typestore(_bag_types(wanted))
-        for connection, _, raw in reader.messages(connections=wanted):
-            msg = store.deserialize_cdr(raw, connection.msgtype)
-            role = _topic_role(connection.topic)
+    with BagReader(Path(path)) as reader:
+        wanted = [topic for topic in reader.topics if _topic_role(topic)]
+        for message in reader.messages(wanted):
+            msg, role = message.message, _topic_role(message.topic)
             if role == "episode":
                 if msg.event == EPISODE_START:
                     episodes[msg.episode_id] = msg.object_id
@@ -109,7 +75,7 @@ def read_bag(path: Path) -> dict[str, ModalityDataset]:
                                   sample_rate_hz=rate, category=categories.get(object_id, ""))
     if skipped:
         LOGGER.warning("%s: %d samples without a labelled episode were skipped", path, skipped)
-    return datasets
+    return with_label_set(datasets)
 
 
 def bag_digest(path: Path) -> str:
@@ -145,4 +111,4 @@ def load_bags(paths: Sequence[Path], cache_dir: Path | None = None) -> dict[str,
                 (entry / "complete").write_text(str(path))
         for modality in MODALITIES:
             joined[modality].extend(datasets[modality])
-    return joined
+    return with_label_set(joined)

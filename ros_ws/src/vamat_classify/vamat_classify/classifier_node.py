@@ -15,17 +15,14 @@ import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from vamat_classify import conversions
 from vamat_classify.checkpoint import HOW_TO_TRAIN, CheckpointError, load_checkpoint
 from vamat_classify.core.classifier import MaterialClassifier
 from vamat_classify.core.dataset import MODALITIES
-from vamat_classify.latched_inputs import LATCHED_INPUT_QOS, StartTime
+from vamat_classify.latched_inputs import StartTime
+from vamat_common.qos import CELL_STREAM_INPUT, VOTES
 from vamat_msgs.msg import MaterialVote, Sample
-
-#: Votes and decisions are few and must not be lost: reliable, with room for a whole episode.
-VOTE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class ClassifierStartError(RuntimeError):
@@ -68,9 +65,9 @@ class ClassifierNode(Node):
             raise ClassifierStartError(f"{self.config.checkpoint} classifies {payload['modality']}, "
                                        f"not {modality}; {HOW_TO_TRAIN}")
         self.classifier = MaterialClassifier.from_checkpoint(payload, self.config.device)
-        self.publisher = self.create_publisher(MaterialVote, f"classify/{modality}/votes", VOTE_QOS)
+        self.publisher = self.create_publisher(MaterialVote, f"classify/{modality}/votes", VOTES)
         self.subscription = self.create_subscription(Sample, f"cell/samples/{modality}", self.on_sample,
-                                                     LATCHED_INPUT_QOS)
+                                                     CELL_STREAM_INPUT)
         self.get_logger().info(f"classifying {modality} samples with {self.classifier.model_id} "
                                f"({self.config.checkpoint})")
 

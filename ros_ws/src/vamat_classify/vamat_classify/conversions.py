@@ -10,8 +10,8 @@ from builtin_interfaces.msg import Time
 
 from vamat_classify.core.classifier import Prediction
 from vamat_classify.core.episode import Decision, Vote
+from vamat_common import conversions
 from vamat_msgs.msg import MaterialDecision, MaterialVote, Sample
-from vamat_sensors import conversions
 
 
 def sample_array(sample: Sample) -> tuple[np.ndarray, int]:

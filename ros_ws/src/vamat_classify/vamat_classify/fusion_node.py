@@ -22,13 +22,12 @@ from rclpy.parameter import Parameter
 
 from vamat_classify import conversions
 from vamat_classify.checkpoint import CheckpointError, load_checkpoint
-from vamat_classify.classifier_node import VOTE_QOS
 from vamat_classify.core.dataset import MODALITIES
 from vamat_classify.core.episode import EpisodeFuser
 from vamat_classify.core.fusion import fusion_from_payload
-from vamat_classify.latched_inputs import LATCHED_INPUT_QOS, StartTime
+from vamat_classify.latched_inputs import StartTime
+from vamat_common.qos import CELL_STREAM_INPUT, VOTES
 from vamat_msgs.msg import EpisodeEvent, MaterialDecision, MaterialVote
-from vamat_sensors.core.scene_object import MATERIALS
 
 
 @dataclass(frozen=True)
@@ -60,19 +59,19 @@ class FusionNode(Node):
             self.declare_parameter(name, default, ParameterDescriptor(description=description))
         values = [self.get_parameter(n).value for n in params]
         self.config = FusionNodeConfig(values[0], float(values[1]), tuple(values[2])).validate()
-        mlp, mlp_modalities, labels = None, (), MATERIALS
+        mlp, mlp_modalities, labels = None, (), ()
         if self.config.fusion_checkpoint:
             payload = load_checkpoint(self.config.fusion_checkpoint, kind="fusion")
             mlp, mlp_modalities = fusion_from_payload(payload), payload["modalities"]
             labels = payload["labels"]
         self.fuser = EpisodeFuser(labels, grace_s=self.config.grace_s, mlp=mlp, mlp_modalities=mlp_modalities)
         self.add_on_set_parameters_callback(self.on_set_parameters)
-        self.publisher = self.create_publisher(MaterialDecision, "fusion/decision", VOTE_QOS)
+        self.publisher = self.create_publisher(MaterialDecision, "fusion/decision", VOTES)
         self.vote_subscriptions = [
-            self.create_subscription(MaterialVote, f"classify/{m}/votes", self.on_vote, VOTE_QOS)
+            self.create_subscription(MaterialVote, f"classify/{m}/votes", self.on_vote, VOTES)
             for m in self.config.modalities]
         self.episode_subscription = self.create_subscription(
-            EpisodeEvent, "cell/episode", self.on_episode, LATCHED_INPUT_QOS)
+            EpisodeEvent, "cell/episode", self.on_episode, CELL_STREAM_INPUT)
         self.timer = self.create_timer(0.1, self.publish_due)
         self.get_logger().info(f"fusing {list(self.config.modalities)} by "
                                f"{'feature MLP' if mlp else 'mean probability'}")

@@ -1,22 +1,13 @@
-"""How the classify nodes take the cell's latched inputs, ``cell/episode`` and ``cell/samples/*``.
+"""How the classify nodes tell live messages of ``cell/episode`` and ``cell/samples/*`` from history.
 
-DDS matches each side of a publisher and a subscriber on its own. A message sent when only the
-publisher's side had matched is lost to a volatile subscriber (under load the classifiers' side
-can lag by seconds), so the orchestrator and the bag player offer these topics transient local
-and the classify nodes request them so; the publishers wait until their side has matched before
-the first episode. A node then also gets what was sent before it started, when it is respawned:
-that history belongs to episodes it cannot serve any more, and is skipped.
+Those topics are latched (``vamat_common.qos.CELL_STREAM``), so a node also gets what was sent
+before it started when it is respawned: that history belongs to episodes it cannot serve any
+more, and is skipped.
 """
 
 from __future__ import annotations
 
 import time
-
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-
-#: What the classify nodes request: reliable, transient local, room for a few episodes.
-LATCHED_INPUT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                               durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class StartTime:

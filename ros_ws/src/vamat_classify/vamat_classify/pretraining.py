@@ -29,7 +29,6 @@ from vamat_classify.core.models import MaterialNet
 from vamat_classify.core.preprocess import PreprocessConfig, Preprocessor
 from vamat_classify.core.priors import PRIOR_INFO, prior_weights
 from vamat_classify.core.training import PreparedDataset, fit, recipe
-from vamat_sensors.core.scene_object import MATERIALS
 
 LOGGER = logging.getLogger(__name__)
 
@@ -78,7 +77,7 @@ def category_labels(data: ModalityDataset) -> tuple[np.ndarray, list[str]]:
     names = sorted(set(data.categories))
     if "" in names:
         raise DatasetError("some samples have no category (bags recorded without scene/object)")
-    leaking = [name for name in names if any(material in name for material in MATERIALS)]
+    leaking = [name for name in names if any(material in name for material in data.label_names)]
     if leaking:
         raise DatasetError(f"categories {leaking} name a material: the prior must not learn materials")
     index = {name: i for i, name in enumerate(names)}

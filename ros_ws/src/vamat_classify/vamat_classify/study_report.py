@@ -30,6 +30,7 @@ from vamat_classify.study_results import (
     init_differences,
     paired_differences,
     plain,
+    study_labels,
     summary_rows,
 )
 from vamat_classify.study_run import (
@@ -41,7 +42,6 @@ from vamat_classify.study_run import (
     StudySplits,
     prior_model,
 )
-from vamat_sensors.core.scene_object import MATERIALS
 
 #: The paper's numbers (reference/benchmarks.md): ObjectFolder objects, ImageNet-pretrained networks,
 #: a random split of the samples (the by-sample protocol, most likely), no intervals given.
@@ -303,7 +303,11 @@ def baseline_table(results: Sequence[Result], settings: StudySettings) -> list[s
 
 
 def figures(
-    results: Sequence[Result], differences: Sequence[Difference], settings: StudySettings, output: Path
+    results: Sequence[Result],
+    differences: Sequence[Difference],
+    settings: StudySettings,
+    output: Path,
+    labels: Sequence[str],
 ) -> list[str]:
     out = []
     for model in (settings.backbones[0], BASELINE):
@@ -314,7 +318,7 @@ def figures(
             ]
             name = f"confusion_{protocol}_{model}.png"
             plot_confusion_grid(
-                panels, MATERIALS, f"{model}, {PROTOCOL_NAMES[protocol]}: summed over folds", output / name
+                panels, labels, f"{model}, {PROTOCOL_NAMES[protocol]}: summed over folds", output / name
             )
             out.append(f"![confusion {protocol} {model}]({name})")
     for protocol in settings.protocols:
@@ -456,6 +460,7 @@ def finish_section(
     settings: StudySettings,
     finishes: Mapping[str, str],
     output: Path,
+    labels: Sequence[str],
 ) -> list[str]:
     """Touch of unseen objects by the objects' surface finish: what the tactile sensor felt of each."""
     protocol, modality = "by_object", "touch"
@@ -479,7 +484,7 @@ def finish_section(
             (
                 f"{strategy} {model}",
                 group_confusion(
-                    store, settings, (protocol, strategy, modality, model), finishes, names, len(MATERIALS)
+                    store, settings, (protocol, strategy, modality, model), finishes, names, len(labels)
                 ),
             )
             for strategy in settings.strategies
@@ -488,7 +493,7 @@ def finish_section(
     ]
     name = "touch_by_finish.png"
     plot_confusion_grid(
-        panels, MATERIALS, f"touch, {PROTOCOL_NAMES[protocol]}", output / name, rows=("surface finish", names)
+        panels, labels, f"touch, {PROTOCOL_NAMES[protocol]}", output / name, rows=("surface finish", names)
     )
     header = [
         "finish",
@@ -549,7 +554,8 @@ def write_study_report(
     ``finishes`` (object -> surface finish, from the simulated world) adds touch by finish.
     """
     output.mkdir(parents=True, exist_ok=True)
-    results = collect_results(store, settings, len(MATERIALS))
+    labels = study_labels(store, settings)
+    results = collect_results(store, settings, len(labels))
     differences = paired_differences(results, settings)
     init_diffs = init_differences(results, settings)
     counts = {
@@ -577,8 +583,8 @@ def write_study_report(
         *voting_tables(results, settings),
         *baseline_table(results, settings),
         *(prior_section(results, init_diffs, settings) if settings.prior else []),
-        *figures(results, differences, settings, output),
-        *(finish_section(results, store, settings, finishes, output) if finishes else []),
+        *figures(results, differences, settings, output, labels),
+        *(finish_section(results, store, settings, finishes, output, labels) if finishes else []),
         *discussion(differences, results, settings),
         *world_section(world, stages, collection, settings),
     ]

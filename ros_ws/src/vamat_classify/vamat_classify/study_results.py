@@ -103,6 +103,12 @@ class Difference:
     strategy: str = "attention-random"
 
 
+def study_labels(store: FoldStore, settings: StudySettings) -> tuple[str, ...]:
+    """Return the study's label set as its classifiers learnt it from the bags (each fold keeps it)."""
+    key = TaskKey(settings.protocols[0], settings.strategies[0], 0, MODALITIES[0], "baseline")
+    return tuple(store.load(key)[1]["labels"])
+
+
 def collect_results(store: FoldStore, settings: StudySettings, n_classes: int) -> list[Result]:
     """Read every fold result of the study and aggregate it per protocol, strategy, modality and model."""
     results = []

@@ -40,7 +40,6 @@ from vamat_classify.core.protocols import (
     sample_key,
 )
 from vamat_classify.core.training import recipe
-from vamat_sensors.core.scene_object import MATERIALS
 
 LOGGER = logging.getLogger(__name__)
 BASELINE = "baseline"  # the model name of the signal baseline in results
@@ -301,7 +300,7 @@ def network_task(
         "test": data.subset(parts.test),
     }
     model, metrics = train_network(subsets, config, preprocess, init_weights=weights, device=settings.device)
-    classifier = MaterialClassifier(model, preprocess, MATERIALS, key.name, settings.device)
+    classifier = MaterialClassifier(model, preprocess, data.label_names, key.name, settings.device)
     train_set, _ = embedding_set(classifier, subsets["train"])
     started = time.perf_counter()
     test_set, probabilities = embedding_set(classifier, subsets["test"])
@@ -315,6 +314,7 @@ def network_task(
     }
     info = {
         **metrics,
+        "labels": list(data.label_names),
         "test": provenance(data, parts.test),
         "train": provenance(data, parts.train),
         "init": initialisation_name(weights),
@@ -330,7 +330,7 @@ def baseline_task(
     model = signal_baseline.linear_classifier(seed).fit(features[parts.train], data.labels[parts.train])
     train_time_s = time.perf_counter() - started
     started = time.perf_counter()
-    probabilities = signal_baseline.class_probabilities(model, features[parts.test], len(MATERIALS))
+    probabilities = signal_baseline.class_probabilities(model, features[parts.test], len(data.label_names))
     labels = data.labels
     arrays = {
         "test_probabilities": probabilities,
@@ -343,6 +343,7 @@ def baseline_task(
         "train_time_s": train_time_s,
         "test_time_s": time.perf_counter() - started,
         "test_accuracy": float((probabilities.argmax(1) == labels[parts.test]).mean()),
+        "labels": list(data.label_names),
         "test": provenance(data, parts.test),
         "train": provenance(data, parts.train),
         "init": "none",
@@ -361,6 +362,7 @@ def fuse(key: TaskKey, store: FoldStore, settings: StudySettings) -> tuple[dict,
             for arrays, info in loaded
         ]
 
+    n_labels = len(loaded[0][1]["labels"])
     started = time.perf_counter()
     features, labels, _ = fusion.sample_sets(sets("train"), fusion.FusionConfig().rounds, rng)
     if key.model == BASELINE:
@@ -368,10 +370,10 @@ def fuse(key: TaskKey, store: FoldStore, settings: StudySettings) -> tuple[dict,
         history: list[dict] = []
 
         def predict(x: np.ndarray) -> np.ndarray:
-            return signal_baseline.class_probabilities(model, x, len(MATERIALS))
+            return signal_baseline.class_probabilities(model, x, n_labels)
     else:
         config = fusion.FusionConfig(epochs=settings.fusion_epochs, seed=task_seed(settings, key))
-        mlp, history = fusion.train_fusion(features, labels, len(MATERIALS), config)
+        mlp, history = fusion.train_fusion(features, labels, n_labels, config)
 
         def predict(x: np.ndarray) -> np.ndarray:
             return fusion.fused_probabilities(mlp, x)
@@ -380,12 +382,13 @@ def fuse(key: TaskKey, store: FoldStore, settings: StudySettings) -> tuple[dict,
     test_features, test_labels, groups = fusion.sample_sets(sets("test"), 1, rng)
     started = time.perf_counter()
     probabilities = (
-        predict(test_features) if len(test_features) else np.zeros((0, len(MATERIALS)), np.float32)
+        predict(test_features) if len(test_features) else np.zeros((0, n_labels), np.float32)
     )
     info = {
         "train_time_s": train_time_s,
         "test_time_s": time.perf_counter() - started,
         "history": history,
+        "labels": loaded[0][1]["labels"],
         "test": {"objects": groups},
         "train_sets": len(features),
         "test_accuracy": float((probabilities.argmax(1) == test_labels).mean()) if len(test_labels) else None,

@@ -12,12 +12,14 @@ from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
+from vamat_common import conversions
+from vamat_common.nodes import spin_node
 from vamat_msgs.srv import CaptureView
-from vamat_sensors import camera_conversions, conversions
+from vamat_sensors import camera_conversions
 from vamat_sensors.core.camera_model import CameraPoseError
 from vamat_sensors.core.renderer import Renderer, RendererConfig, RenderError
 from vamat_sensors.core.scene_object import SceneObject
-from vamat_sensors.sensor_node import SimulatedSensorNode, spin_node
+from vamat_sensors.sensor_node import SimulatedSensorNode
 
 #: Every parameter: name -> (default, description). Defaults also live in config/camera.yaml.
 PARAMETERS: dict[str, tuple[object, str]] = {
@@ -105,5 +107,5 @@ class CameraNode(SimulatedSensorNode):
         super().destroy_node()
 
 
-def main(args: list[str] | None = None) -> None:
-    spin_node(CameraNode, args)
+def main(args: list[str] | None = None) -> int:
+    return spin_node(CameraNode, args)

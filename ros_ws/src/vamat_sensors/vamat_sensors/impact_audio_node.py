@@ -16,14 +16,15 @@ from pathlib import Path
 import numpy as np
 from std_msgs.msg import Header
 
+from vamat_common import conversions
+from vamat_common.nodes import spin_node
 from vamat_msgs.msg import AudioClip
 from vamat_msgs.srv import ImpactProbe
-from vamat_sensors import conversions
 from vamat_sensors.core.impact_sound import StrikeConfig, synthesize_strike
 from vamat_sensors.core.modal_analysis import ModalAnalysisError, ModalCache, ModalModel
 from vamat_sensors.core.probe_request import ProbeError, validate_probe
 from vamat_sensors.core.scene_object import SceneObject
-from vamat_sensors.sensor_node import SimulatedSensorNode, spin_node
+from vamat_sensors.sensor_node import SimulatedSensorNode
 
 #: Every parameter: name -> (default, description). Defaults also live in config/impact_audio.yaml.
 PARAMETERS: dict[str, tuple[object, str]] = {
@@ -148,5 +149,5 @@ class ImpactAudioNode(SimulatedSensorNode):
         super().destroy_node()
 
 
-def main(args: list[str] | None = None) -> None:
-    spin_node(ImpactAudioNode, args)
+def main(args: list[str] | None = None) -> int:
+    return spin_node(ImpactAudioNode, args)

@@ -11,18 +11,19 @@ from __future__ import annotations
 import traceback
 from dataclasses import dataclass
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_system_default
 from rclpy.service_introspection import ServiceIntrospectionState
 from shape_msgs.msg import Mesh
 from std_msgs.msg import Header
 
+from vamat_common import conversions
+from vamat_common.nodes import declare_parameters, spin_node
+from vamat_common.qos import LATCHED
 from vamat_msgs.msg import MaterialLabel, ObjectInfo
 from vamat_msgs.srv import ListObjects, LoadObject
-from vamat_sensors import conversions, scene_conversions
+from vamat_sensors import scene_conversions
 from vamat_sensors.core.object_library import load_object_set
-from vamat_sensors.sensor_node import LATCHED, spin_node
 
 #: Every parameter: name -> (default, description). Defaults also live in config/scene.yaml.
 PARAMETERS: dict[str, tuple[object, str]] = {
@@ -52,10 +53,7 @@ class SceneNode(Node):
 
     def __init__(self) -> None:
         super().__init__("scene")
-        for name, (default, description) in PARAMETERS.items():
-            descriptor = ParameterDescriptor(description=description, read_only=True)
-            self.declare_parameter(name, default, descriptor)
-        self.config = SceneNodeConfig(**{name: self.get_parameter(name).value for name in PARAMETERS})
+        self.config = SceneNodeConfig(**declare_parameters(self, PARAMETERS))
         self._objects = load_object_set(self.config.object_set, use_cache=self.config.use_mesh_cache)
         for scene_object in self._objects.values():
             for note in scene_object.repairs:
@@ -116,5 +114,5 @@ class SceneNode(Node):
         return None
 
 
-def main(args: list[str] | None = None) -> None:
-    spin_node(SceneNode, args)
+def main(args: list[str] | None = None) -> int:
+    return spin_node(SceneNode, args)

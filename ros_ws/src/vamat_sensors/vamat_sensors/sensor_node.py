@@ -18,29 +18,17 @@ import traceback
 from collections.abc import Callable
 from typing import Any
 
-import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_system_default
+from rclpy.qos import qos_profile_system_default
 from rclpy.service import Service
-from rclpy.service_introspection import ServiceIntrospectionState
 
+from vamat_common.announcements import read_announcement, wrong_object
+from vamat_common.conversions import ConversionError
+from vamat_common.nodes import INTROSPECTION, declare_parameters
+from vamat_common.qos import LATCHED
 from vamat_msgs.msg import ObjectInfo
-from vamat_sensors.conversions import ConversionError
 from vamat_sensors.core.object_library import load_object_set
-from vamat_sensors.core.scene_object import SceneObject, wrong_object
-from vamat_sensors.scene_conversions import read_announcement
-
-#: scene/object is latched: a node that starts later still learns the current object.
-LATCHED = QoSProfile(
-    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
-)
-
-
-#: How a sensing service is introspected (``service_introspection``), by parameter value.
-INTROSPECTION = {"metadata": ServiceIntrospectionState.METADATA,
-                 "contents": ServiceIntrospectionState.CONTENTS, "off": ServiceIntrospectionState.OFF}
+from vamat_sensors.core.scene_object import SceneObject
 
 #: Parameters every simulated sensor has besides its own: name -> (default, description).
 SENSOR_PARAMETERS: dict[str, tuple[object, str]] = {
@@ -54,12 +42,7 @@ class SimulatedSensorNode(Node):
     def __init__(self, node_name: str, parameters: dict[str, tuple[object, str]]) -> None:
         """Declare ``parameters`` (name -> (default, description)) and SENSOR_PARAMETERS read-only."""
         super().__init__(node_name)
-        parameters = {**SENSOR_PARAMETERS, **parameters}
-        for name, (default, description) in parameters.items():
-            self.declare_parameter(
-                name, default, ParameterDescriptor(description=description, read_only=True)
-            )
-        self.parameter_values: dict[str, Any] = {name: self.get_parameter(name).value for name in parameters}
+        self.parameter_values: dict[str, Any] = declare_parameters(self, {**SENSOR_PARAMETERS, **parameters})
         if self.parameter_values["service_introspection"] not in INTROSPECTION:
             raise ValueError(f"service_introspection must be one of {', '.join(INTROSPECTION)}, not "
                              f"'{self.parameter_values['service_introspection']}'")
@@ -138,17 +121,3 @@ class SimulatedSensorNode(Node):
         self.get_logger().info(f"current object: {announcement.object_id} ({announcement.name})")
         self.on_new_object(scene_object)
 
-
-def spin_node(node_class: Callable[[], Node], args: list[str] | None = None) -> None:
-    """Run a node until Ctrl-C or shutdown (the Jazzy ``main`` pattern)."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = node_class()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()

@@ -12,14 +12,15 @@ from dataclasses import dataclass
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
+from vamat_common import conversions
+from vamat_common.nodes import spin_node
 from vamat_msgs.srv import TactileProbe
-from vamat_sensors import conversions
 from vamat_sensors.core.gel import GelConfig
 from vamat_sensors.core.probe_request import ProbeError, validate_probe
 from vamat_sensors.core.scene_object import SceneObject
 from vamat_sensors.core.tactile import TactileConfig, TactileSensor
 from vamat_sensors.core.tactile_shading import ShadingConfig
-from vamat_sensors.sensor_node import SimulatedSensorNode, spin_node
+from vamat_sensors.sensor_node import SimulatedSensorNode
 
 #: Every parameter: name -> (default, description). Defaults also live in config/tactile.yaml.
 PARAMETERS: dict[str, tuple[object, str]] = {
@@ -104,5 +105,5 @@ class TactileNode(SimulatedSensorNode):
         return response
 
 
-def main(args: list[str] | None = None) -> None:
-    spin_node(TactileNode, args)
+def main(args: list[str] | None = None) -> int:
+    return spin_node(TactileNode, args)

@@ -28,6 +28,7 @@ from vamat_attention.core.salient_points import non_maximum_suppression
 from vamat_attention.core.view_geometry import exploration_poses
 from vamat_attention.core.viewpoints import search_viewpoints
 from vamat_attention.core.weights import WEIGHT_METHODS, feature_weights
+from vamat_common.parameters import described
 
 LOGGER = logging.getLogger(__name__)
 STRATEGIES = ("attention", "random")
@@ -55,22 +56,30 @@ CaptureFn = Callable[[np.ndarray, int], Capture]
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    """Everything the plan depends on besides the request; see config/attention.yaml."""
+    """Everything the plan depends on besides the request: the attention node's parameters."""
 
-    exploration_views: int = 6  # captures of the attention strategy
-    exploration_elevations_deg: tuple[float, ...] = (25.0, -25.0)  # cycled over the exploration views
-    view_distance_factor: float = 3.0  # camera distance as a multiple of the bounding radius
-    viewpoint_step_deg: float = 5.0  # Algorithm 1 grid step in azimuth and elevation
-    min_viewpoint_separation_deg: float = 30.0  # chosen viewpoints are at least this far apart
-    nms_window_px: int = 21  # non-maximum suppression window side
-    points_per_view: int = 12  # salient pixels taken from each exploration view
-    min_saliency_fraction: float = 0.05  # NMS stops below this fraction of the view's peak
-    mask_erosion_px: int = 2  # salient pixels must lie this far inside the object's silhouette
-    merge_distance_m: float = 0.004  # interest points closer than this are fused
-    projection: str = "perspective"  # "perspective" or "orthographic" (the paper's reading)
-    weights: str = "ssim"  # "ssim" or "equal"
-    curvature_source: str = "mesh"  # "mesh" or "depth" (what a real sensor without a model has)
-    ssim_iterations: int = 3  # refinements of the SSIM reference map
+    exploration_views: int = described(6, "captures taken by the attention strategy before planning")
+    exploration_elevations_deg: tuple[float, ...] = described(
+        (25.0, -25.0), "elevations cycled over the exploration views, deg")
+    view_distance_factor: float = described(
+        3.0, "camera distance of exploration and planned views / bounding radius")
+    viewpoint_step_deg: float = described(
+        5.0, "azimuth and elevation step of the Algorithm 1 candidate grid, deg")
+    min_viewpoint_separation_deg: float = described(
+        30.0, "chosen viewpoints are at least this far apart, deg")
+    nms_window_px: int = described(21, "side of the non-maximum suppression window, px")
+    points_per_view: int = described(12, "salient pixels taken from each exploration view")
+    min_saliency_fraction: float = described(0.05, "NMS stops below this fraction of a view's peak saliency")
+    mask_erosion_px: int = described(
+        2, "salient pixels lie at least this far inside the object's silhouette, px")
+    merge_distance_m: float = described(
+        0.004, "interest points from different views closer than this are fused, m")
+    projection: str = described(
+        "perspective", "pixel to surface rays: perspective or orthographic (the paper's reading)")
+    weights: str = described("ssim", "feature weights: ssim (structural similarity) or equal")
+    curvature_source: str = described(
+        "mesh", "curvature map from the object mesh (Lee et al.) or from the depth image")
+    ssim_iterations: int = described(3, "refinements of the SSIM reference map")
     saliency: SaliencyConfig = field(default_factory=SaliencyConfig)
     mesh: MeshSaliencyConfig = field(default_factory=MeshSaliencyConfig)
 

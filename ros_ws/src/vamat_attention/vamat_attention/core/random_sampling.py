@@ -6,7 +6,7 @@ import numpy as np
 import trimesh
 
 from vamat_attention.core.projection import SurfacePoints
-from vamat_sensors.core.camera_model import look_at
+from vamat_common.geometry import look_at
 
 
 def random_viewpoints(rng: np.random.Generator, count: int, distance_m: float) -> np.ndarray:

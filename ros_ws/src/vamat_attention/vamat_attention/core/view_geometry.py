@@ -1,7 +1,7 @@
 """Camera geometry of the attention model: viewing spheres, exploration poses and pixel rays.
 
-Look-at poses come from the camera's own model (``vamat_sensors.core.camera_model.look_at``), so
-planned poses are exactly the ones the camera node accepts. Poses are 4x4 transforms of the
+Look-at poses come from the shared ``vamat_common.geometry.look_at``, the one the camera drivers
+use too, so planned poses are exactly the ones a camera accepts. Poses are 4x4 transforms of the
 camera optical frame (z forward, x right, y down; REP 103) in the object frame;
 ``camera_matrix`` is the 3x3 pinhole K of sensor_msgs/CameraInfo.
 """
@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
-from vamat_sensors.core.camera_model import look_at
+from vamat_common.geometry import look_at
 
 
 def sphere_directions(azimuth_deg: np.ndarray, elevation_deg: np.ndarray) -> np.ndarray:

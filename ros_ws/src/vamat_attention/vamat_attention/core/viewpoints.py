@@ -16,7 +16,7 @@ import trimesh
 
 from vamat_attention.core.projection import SurfacePoints
 from vamat_attention.core.view_geometry import sphere_directions
-from vamat_sensors.core.camera_model import look_at
+from vamat_common.geometry import look_at
 
 
 @dataclass(frozen=True)

@@ -31,7 +31,7 @@ from vamat_cell.core.bag_metadata import (
     metadata_yaml,
     qos_profiles_yaml,
 )
-from vamat_cell.core.message_definitions import MessageDefinitionSource
+from vamat_common.message_definitions import MessageDefinitionSource
 
 logger = logging.getLogger(__name__)
 

@@ -19,9 +19,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
-from mcap.records import Channel, Schema
+from mcap.records import Channel
 
-from vamat_cell.core.bag_reader import BagReader, BagReadError
+from vamat_common.bag_reader import BagReader, BagReadError
 
 logger = logging.getLogger(__name__)
 
@@ -62,7 +62,7 @@ class TopicSelection:
 
 #: The topic whose messages mark episodes (EpisodeEvent), in any namespace.
 EPISODE_TOPICS = TopicSelection((r"(.*/)?cell/episode",))
-#: The topics the cell latches (orchestrator.LATCHED_QOS), in any namespace: they replay latched.
+#: The topics the cell latches (vamat_common.qos.CELL_STREAM), in any namespace: they replay latched.
 CELL_LATCHED = TopicSelection((*EPISODE_TOPICS.patterns, r"(.*/)?cell/samples/[^/]+"))
 
 
@@ -124,7 +124,7 @@ class PlaybackReader(BagReader):
 
     def _selected_topics(self) -> tuple[PlaybackTopic, ...]:
         found: dict[str, PlaybackTopic] = {}
-        for schema, channel in self._channels():
+        for schema, channel in self.channels():
             if channel.topic not in found and self.selection.accepts(channel.topic):
                 if schema is None:
                     raise BagReadError(f"{self.path}: topic {channel.topic} has no schema")
@@ -134,22 +134,13 @@ class PlaybackReader(BagReader):
                                 f"(it has {sorted(self.topics)})")
         return tuple(found[topic] for topic in sorted(found))
 
-    def _channels(self) -> Iterator[tuple[Schema | None, Channel]]:
-        if self.summary is not None:
-            for channel in self.summary.channels.values():
-                yield self.summary.schemas.get(channel.schema_id), channel
-            return
-        for schema, channel, _ in self._raw_messages(None):
-            yield schema, channel
-
     def playback_messages(self) -> Iterator[PlaybackMessage]:
         """Yield every message of the replayed topics, episode events decoded."""
         topics = [topic.topic for topic in self._topics]
-        for schema, channel, record in self._raw_messages(topics):
+        for schema, channel, record in self.raw_messages(topics):
             event = None
-            if schema is not None and EPISODE_TOPICS.accepts(channel.topic):
-                self._register(schema)
-                decoded = self.typestore.deserialize_cdr(record.data, schema.name)
+            if EPISODE_TOPICS.accepts(channel.topic):
+                decoded = self.decode(schema, channel, record.data)
                 event = (decoded.episode_id, int(decoded.event))
             yield PlaybackMessage(channel.topic, bytes(record.data), record.log_time, event)
 

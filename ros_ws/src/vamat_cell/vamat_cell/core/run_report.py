@@ -12,7 +12,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from vamat_cell.core.bag_reader import BagReader
+from vamat_common.bag_reader import BagReader
 
 EPISODE_TYPE = "vamat_msgs/msg/EpisodeEvent"
 DECISION_TYPE = "vamat_msgs/msg/MaterialDecision"

@@ -1,22 +1,21 @@
 """Per-modality sample sets, their on-disk cache and object-grouped splits.
 
 A ``ModalityDataset`` holds the raw samples of one modality (images or audio clips, as the
-sensors produced them) with the material, object and episode of each. It is saved as one
-``.npz`` of arrays plus a JSON index, never as a pickle. Splits are always by object: a test
-object contributes no sample to training.
+sensors produced them) with the material, object and episode of each. The label set is data:
+the materials the samples carry (``classes``), sorted, so a dataset with a seventh material
+trains a seven-way classifier. It is saved as one ``.npz`` of arrays plus a JSON index, never as
+a pickle. Splits are always by object: a test object contributes no sample to training.
 """
 
 from __future__ import annotations
 
 import json
 import logging
-from collections.abc import Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-
-from vamat_sensors.core.scene_object import MATERIALS
 
 LOGGER = logging.getLogger(__name__)
 
@@ -45,14 +44,17 @@ class ModalityDataset:
     indices: list[int] = field(default_factory=list)
     sample_rates_hz: list[int] = field(default_factory=list)
     categories: list[str] = field(default_factory=list)  # the object's household category ("" if unknown)
+    classes: tuple[str, ...] = ()  # the label set, in label order; empty: the materials present, sorted
 
     def __len__(self) -> int:
         return len(self.inputs)
 
     def append(self, array: np.ndarray, *, material: str, object_id: str, episode_id: str,
                strategy: str, index: int, sample_rate_hz: int = 0, category: str = "") -> None:
-        if material not in MATERIALS:
-            raise DatasetError(f"unknown material {material!r}; known: {list(MATERIALS)}")
+        if not material:
+            raise DatasetError(f"sample {episode_id}#{index} has no material")
+        if self.classes and material not in self.classes:
+            raise DatasetError(f"material {material!r} is not in the label set {list(self.classes)}")
         self.inputs.append(array)
         self.materials.append(material)
         self.object_ids.append(object_id)
@@ -63,13 +65,19 @@ class ModalityDataset:
         self.categories.append(category)
 
     @property
+    def label_names(self) -> tuple[str, ...]:
+        """The label set: ``classes`` if given, else the materials of the samples, sorted."""
+        return self.classes or tuple(sorted(set(self.materials)))
+
+    @property
     def labels(self) -> np.ndarray:
-        """Material of every sample as an index into ``MATERIALS``."""
-        return np.array([MATERIALS.index(m) for m in self.materials], dtype=np.int64)
+        """Material of every sample as an index into ``label_names``."""
+        index = {name: i for i, name in enumerate(self.label_names)}
+        return np.array([index[m] for m in self.materials], dtype=np.int64)
 
     def subset(self, rows: Sequence[int] | np.ndarray) -> ModalityDataset:
-        """Return the samples at ``rows``, in that order."""
-        out = ModalityDataset(self.modality)
+        """Return the samples at ``rows``, in that order, with this dataset's label set."""
+        out = ModalityDataset(self.modality, classes=self.label_names)
         out.extend_rows(self, rows)
         return out
 
@@ -85,8 +93,11 @@ class ModalityDataset:
         return self.subset(rows)
 
     def extend(self, other: ModalityDataset) -> None:
+        """Append ``other``'s samples; the label set grows to the union of both."""
         if other.modality != self.modality:
             raise DatasetError(f"cannot join {other.modality} samples to {self.modality} samples")
+        if self.classes or other.classes:
+            self.classes = tuple(sorted({*self.label_names, *other.label_names}))
         self.extend_rows(other, range(len(other)))
 
     def extend_rows(self, other: ModalityDataset, rows: Sequence[int]) -> None:
@@ -104,7 +115,8 @@ class ModalityDataset:
         index = {"modality": self.modality, "count": len(self), "materials": self.materials,
                  "object_ids": self.object_ids, "episode_ids": self.episode_ids,
                  "strategies": self.strategies, "indices": self.indices,
-                 "sample_rates_hz": self.sample_rates_hz, "categories": self.categories}
+                 "sample_rates_hz": self.sample_rates_hz, "categories": self.categories,
+                 "classes": list(self.classes)}
         (directory / f"{self.modality}.json").write_text(json.dumps(index))
 
     @classmethod
@@ -117,6 +129,7 @@ class ModalityDataset:
         for key in ("materials", "object_ids", "episode_ids", "strategies", "indices", "sample_rates_hz",
                     "categories"):
             setattr(out, key, list(index[key]))
+        out.classes = tuple(index["classes"])
         if len({len(getattr(out, key)) for key in ("inputs", "materials", "object_ids", "categories")}) != 1:
             raise DatasetError(f"cache {directory} is inconsistent")
         return out
@@ -175,6 +188,19 @@ def split_by_object(object_materials: dict[str, str], *, n_splits: int = 5, fold
     if not train or not folds[fold]:
         raise DatasetError(f"{len(object_materials)} objects are too few for {n_splits} folds")
     return ObjectSplit(tuple(sorted(train)), tuple(val), tuple(folds[fold]), fold, n_splits, seed)
+
+
+def label_set(datasets: Iterable[ModalityDataset]) -> tuple[str, ...]:
+    """Return the label set of several datasets: every material any of them holds, sorted."""
+    return tuple(sorted({name for dataset in datasets for name in dataset.label_names}))
+
+
+def with_label_set(datasets: Mapping[str, ModalityDataset]) -> dict[str, ModalityDataset]:
+    """Give every dataset the joint label set, so that all modalities and the fusion agree on labels."""
+    names = label_set(datasets.values())
+    for dataset in datasets.values():
+        dataset.classes = names
+    return dict(datasets)
 
 
 def object_materials(datasets: Sequence[ModalityDataset]) -> dict[str, str]:

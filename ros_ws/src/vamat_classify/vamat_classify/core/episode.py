@@ -49,9 +49,12 @@ class _Episode:
 
 
 class EpisodeFuser:
-    """Per-episode vote store and decision maker; time is passed in, never read."""
+    """Per-episode vote store and decision maker; time is passed in, never read.
 
-    def __init__(self, labels: Sequence[str], *, grace_s: float = 5.0, mlp: FusionMLP | None = None,
+    ``labels``: the label order of decisions (a fusion checkpoint's); empty: the first vote's.
+    """
+
+    def __init__(self, labels: Sequence[str] = (), *, grace_s: float = 5.0, mlp: FusionMLP | None = None,
                  mlp_modalities: Sequence[str] = ()) -> None:
         self.labels = tuple(labels)
         self.grace_s = grace_s
@@ -61,6 +64,11 @@ class EpisodeFuser:
 
     def add_vote(self, episode_id: str, vote: Vote) -> None:
         """Store a vote, its probabilities reordered to this fuser's labels."""
+        if not self.labels:
+            self.labels = tuple(vote.labels)
+        if set(vote.labels) != set(self.labels):
+            raise ValueError(f"a {vote.modality} vote has labels {list(vote.labels)}, "
+                             f"want {list(self.labels)}")
         order = [vote.labels.index(label) for label in self.labels]
         probabilities = np.asarray(vote.probabilities, np.float64)[order]
         aligned = Vote(vote.modality, vote.sample_index, self.labels, probabilities,

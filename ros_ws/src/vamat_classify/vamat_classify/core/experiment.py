@@ -23,7 +23,6 @@ from vamat_classify.core.models import MaterialNet
 from vamat_classify.core.preprocess import PreprocessConfig, Preprocessor
 from vamat_classify.core.priors import initialisation_name, weights_file
 from vamat_classify.core.training import EpochStats, PreparedDataset, TrainConfig, evaluate, fit
-from vamat_sensors.core.scene_object import MATERIALS
 
 LOGGER = logging.getLogger(__name__)
 
@@ -46,7 +45,8 @@ def train_network(parts: Mapping[str, ModalityDataset], config: TrainConfig, pre
         raise DatasetError("training config and preprocessing name different modalities")
     LOGGER.debug("%s: %s samples", config.modality, {k: len(v) for k, v in parts.items()})
     torch.manual_seed(config.seed)  # the initial weights are part of the run
-    model = MaterialNet(config.backbone, len(MATERIALS), preprocess.in_channels, init_weights)
+    n_labels = len(parts["train"].label_names)
+    model = MaterialNet(config.backbone, n_labels, preprocess.in_channels, init_weights)
     train = PreparedDataset(parts["train"], Preprocessor(preprocess, augment=config.augment))
     val = PreparedDataset(parts["val"], Preprocessor(preprocess)) if len(parts["val"]) else None
     result = fit(model, train, val, config, device=device, on_epoch=on_epoch)
@@ -77,7 +77,7 @@ def train_classifier(data: ModalityDataset, split: ObjectSplit, config: TrainCon
                                    device=device, on_epoch=on_epoch)
     model_id = f"{config.backbone}-{config.modality}-{strategy or 'all'}-s{config.seed}-f{split.fold}"
     payload = {
-        "labels": list(MATERIALS), "modality": config.modality, "backbone": config.backbone,
+        "labels": list(data.label_names), "modality": config.modality, "backbone": config.backbone,
         "embedding_dim": model.embedding_dim, "preprocessing": preprocess.as_dict(),
         "config": {**config.as_dict(), "strategy": strategy or "all", "model_id": model_id,
                    "init_weights": str(weights) if weights else "",
@@ -111,9 +111,10 @@ def train_fusion_payload(classifiers: Mapping[str, MaterialClassifier],
         return [embedding_set(classifiers[m], datasets[m].select(strategy=strategy, objects=objects))[0]
                 for m in modalities]
 
+    names = datasets[modalities[0]].label_names
     started = time.perf_counter()
     features, labels, _ = fusion.sample_sets(sets(split.train_objects), config.rounds, rng)
-    model, history = fusion.train_fusion(features, labels, len(MATERIALS), config)
+    model, history = fusion.train_fusion(features, labels, len(names), config)
     metrics: dict = {"train_time_s": time.perf_counter() - started, "history": history,
                      "train_sets": len(features)}
     test_features, test_labels, _ = fusion.sample_sets(sets(split.test_objects), 1, rng)
@@ -121,7 +122,7 @@ def train_fusion_payload(classifiers: Mapping[str, MaterialClassifier],
         predicted = fusion.fused_probabilities(model, test_features).argmax(1)
         metrics["test_accuracy"] = float((predicted == test_labels).mean())
     return {
-        "labels": list(MATERIALS), "modalities": modalities,
+        "labels": list(names), "modalities": modalities,
         "embedding_dims": [classifiers[m].model.embedding_dim for m in modalities],
         "hidden_dim": config.hidden_dim,
         "config": {**config.as_dict(), "strategy": strategy or "all",

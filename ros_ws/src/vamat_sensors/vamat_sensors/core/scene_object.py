@@ -68,15 +68,3 @@ class SceneObject:
     def bounding_radius_m(self) -> float:
         """Radius of the smallest origin-centred sphere that holds the mesh."""
         return float(np.linalg.norm(self.mesh.vertices, axis=1).max())
-
-
-def wrong_object(requested_id: str, current_id: str | None) -> str | None:
-    """Say why a request about ``requested_id`` cannot be served while ``current_id`` is loaded.
-
-    Requests name the object they are about, because ``scene/load_object`` answers before every
-    node has received the new ``scene/object``; a node asked too early refuses and the caller
-    retries, instead of sensing the previous object. An empty ``requested_id`` asks for no check.
-    """
-    if not requested_id or requested_id == current_id:
-        return None
-    return f"object '{requested_id}' is not loaded here yet (current: {current_id or 'none'})"

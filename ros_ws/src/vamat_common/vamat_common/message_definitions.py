@@ -19,6 +19,7 @@ them, which hold the RIHS01 hashes.
 
 from __future__ import annotations
 
+import importlib
 import json
 import re
 from dataclasses import dataclass
@@ -219,3 +220,9 @@ def _read(path: Path) -> str:
         return path.read_text()
     except OSError as error:
         raise MessageDefinitionError(f"interface file missing: {path} ({error.strerror})") from None
+
+
+def resolve_message_class(type_name: str) -> type:
+    """Import the Python class of ``pkg/msg/T`` or ``pkg/srv/S_Event`` (no rosidl_runtime_py here)."""
+    package, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.{kind}"), name)

@@ -105,8 +105,10 @@ def matrix_to_pose(matrix: np.ndarray) -> Pose:
     """Return the pose of a 4x4 homogeneous transform."""
     x, y, z, w = Rotation.from_matrix(np.asarray(matrix)[:3, :3]).as_quat()
     tx, ty, tz = (float(v) for v in np.asarray(matrix)[:3, 3])
-    return Pose(position=Point(x=tx, y=ty, z=tz),
-                orientation=Quaternion(x=float(x), y=float(y), z=float(z), w=float(w)))
+    return Pose(
+        position=Point(x=tx, y=ty, z=tz),
+        orientation=Quaternion(x=float(x), y=float(y), z=float(z), w=float(w)),
+    )
 
 
 def point_to_array(point: Point | Vector3) -> np.ndarray:

@@ -1,10 +1,10 @@
-"""Round trips of vamat_sensors.conversions (message <-> numpy/trimesh)."""
+"""Round trips of vamat_common.conversions (message <-> numpy/trimesh)."""
 
 import numpy as np
 import pytest
 import trimesh
 
-from vamat_sensors import conversions
+from vamat_common import conversions
 
 
 @pytest.mark.parametrize(("encoding", "shape", "dtype"), [

@@ -1,0 +1,34 @@
+"""Waiting for ``fusion/decision``: one board that the subscription posts to and a run waits on.
+
+The orchestrator waits for each episode's decision before the next episode, and the bag player
+before it replays the next one, so that a run as fast as possible decides what a paced one would.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any
+
+
+class DecisionBoard:
+    """Decisions by episode id, posted by a subscription callback and awaited by another thread."""
+
+    def __init__(self) -> None:
+        self._decisions: dict[str, Any] = {}
+        self._arrived = threading.Condition()
+
+    def post(self, episode_id: str, decision: Any) -> None:
+        with self._arrived:
+            self._decisions[episode_id] = decision
+            self._arrived.notify_all()
+
+    def wait(self, episode_id: str, timeout_s: float) -> Any | None:
+        """Return the episode's decision once posted, or None after ``timeout_s``."""
+        deadline = time.monotonic() + timeout_s
+        with self._arrived:
+            while episode_id not in self._decisions:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0 or not self._arrived.wait(remaining):
+                    return None
+            return self._decisions[episode_id]

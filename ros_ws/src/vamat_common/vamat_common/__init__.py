@@ -1,0 +1,1 @@
+"""What every vamat package shares and no simulator is needed for: conversions, geometry, bags, nodes."""
