@@ -84,7 +84,7 @@ def main(args: argparse.Namespace) -> int:
             args.name,
         )
         config = (args.config or launcher.default_config_path()).absolute()
-        base = launcher.LaunchOptions(config_path=config, echo_nodes=False)
+        base = launcher.LaunchOptions(config_path=config, echo="none")
         root = pools.bag_root(base)
     except (ValueError, FileNotFoundError, launcher.CellConfigError) as error:
         print(f"collect.py: error: {error}", file=sys.stderr)

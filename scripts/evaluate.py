@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Evaluate trained vamat classifiers and the fusion MLP on recorded bags, as the paper's Tables 2-6.
 
-    python3 scripts/evaluate.py --bag bags/run1 --checkpoint runs/train/r1/*/checkpoint.pt
+    python3 scripts/evaluate.py --bag bags/run1                  # the newest complete run under models/
+    python3 scripts/evaluate.py --bag bags/run1 --models models/r1
 
 Only objects a model neither trained nor validated on are evaluated (the split is read from
 each checkpoint). Every strategy in the bags is evaluated on its own. Writes under
@@ -27,8 +28,11 @@ def get_args_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--bag", type=Path, nargs="+", required=True, help="rosbag2 MCAP bag folder(s)")
-    parser.add_argument("--checkpoint", type=Path, nargs="+", required=True,
-                        help="classifier and fusion checkpoints of scripts/train.py")
+    models = parser.add_mutually_exclusive_group()
+    models.add_argument("--models", type=Path, default=None, metavar="RUN_DIR",
+                        help="a run folder under models/ (default: the newest complete one)")
+    models.add_argument("--checkpoint", type=Path, nargs="+", default=None,
+                        help="classifier and fusion checkpoints, instead of a run folder")
     parser.add_argument("--n-combinations", type=int, default=10,
                         help="random voting combinations drawn per test sample (n > 1)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the voting combinations")
@@ -95,6 +99,19 @@ def describe(path: Path, payload: dict) -> str:
             f"{config['initialisation']} on {config['strategy']} samples, {test_objects} test objects")
 
 
+def checkpoint_paths(args: argparse.Namespace) -> list[Path]:
+    """The checkpoints to evaluate: those given, or every checkpoint of a run folder under models/."""
+    from vamat_classify import model_store
+
+    if args.checkpoint:
+        return list(args.checkpoint)
+    run = args.models or model_store.newest_run()
+    if run is None:
+        raise SystemExit(f"evaluate.py: no complete run under {model_store.MODELS_DIR}/: train one "
+                         "(scripts/train.py --fusion) or give --models or --checkpoint")
+    return [path for path in model_store.checkpoints(run).values() if path.is_file()]
+
+
 def main(args: argparse.Namespace) -> dict:
     import numpy as np
 
@@ -111,7 +128,7 @@ def main(args: argparse.Namespace) -> dict:
                                                  for k, v in vars(args).items()}, indent=2))
     datasets = load_bags(args.bag, args.cache_dir)
     strategies = sorted({s for d in datasets.values() for s in d.strategies})
-    payloads = [(path, load_checkpoint(path)) for path in args.checkpoint]
+    payloads = [(path, load_checkpoint(path)) for path in checkpoint_paths(args)]
     classifiers = {}
     results = []
     for path, payload in (p for p in payloads if p[1]["kind"] == "classifier"):

@@ -12,7 +12,9 @@ The main job (no --config, --serve, --only or --replay) splits the object set in
 held-out objects, collects training episodes and trains the models when none fit the split (they
 are kept under --models-dir and reused), runs the whole cell on the held-out objects and prints
 every decision against the truth, the accuracy per strategy, and where the bag and report are.
-Node output is printed prefixed with the node's name and kept in <run_dir>/<run-id>/logs/.
+It shows its stages, progress bars over episodes and training epochs, and the nodes' warnings and
+errors; every node's output is kept in <run_dir>/<run-id>/logs/ (--verbose prints it all). A cell
+of your own (--config, --serve, --only) prints every node line, prefixed with the node's name.
 Ctrl-C (or SIGTERM) stops every node: SIGINT, then SIGTERM, then SIGKILL after timeouts.
 Exit codes: 0 stopped or finished cleanly, 1 a node failed or the cell did not come up,
 2 bad input (nothing was started), otherwise the exit code of the node that ends the run.
@@ -69,13 +71,16 @@ def get_args_parser() -> argparse.ArgumentParser:
     job.add_argument("--models", type=Path, default=None, metavar="DIR",
                      help="--replay: the models folder to classify with (default: the newest under "
                           "--models-dir)")
-    parser.add_argument("--verbose", action="store_true", help="also print the launcher's debug messages")
+    parser.add_argument("--verbose", action="store_true",
+                        help="also print every node's log lines and the launcher's debug messages "
+                             "(the main job shows warnings and errors; all lines are in runs/<run>/logs/)")
     return parser
 
 
 def main(args: argparse.Namespace) -> int:
     from vamat_cell import launcher, main_job
     from vamat_cell.core.domain import DomainUnavailableError
+    from vamat_classify import model_store
 
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         format="[launcher] %(message)s", stream=sys.stderr)
@@ -86,19 +91,22 @@ def main(args: argparse.Namespace) -> int:
     config_path = args.config or launcher.default_config_path()
     if args.replay and not args.config:
         config_path = config_path.with_name(main_job.REPLAY_CONFIG)  # installed beside the default cell
+    own_cell = bool(args.config or args.serve or args.only)  # the user runs a cell: every node line shows
     options = launcher.LaunchOptions(
         config_path=config_path.absolute(), only=tuple(args.only), serve=args.serve,
         domain_id=args.domain_id, run_id=args.run_id, settings=tuple(args.settings),
+        echo="all" if own_cell or args.verbose else "warnings",
     )
     try:
         if args.replay is not None:
-            models = args.models or main_job.newest_models(args.models_dir)
+            models = args.models or model_store.newest_run(args.models_dir)
             return main_job.replay(options, args.replay, models)
-        if args.config or args.serve or args.only:
+        if own_cell:
             return launcher.launch(options)
         job = main_job.JobConfig(
             object_set=args.object_set, seed=args.seed, objects_per_material=3 if args.quick else 0,
-            epochs=args.epochs or (3 if args.quick else 12), input_size=args.input_size,
+            epochs=args.epochs or (3 if args.quick else model_store.DEFAULT_EPOCHS),
+            input_size=args.input_size,
             models_dir=args.models_dir, retrain=args.retrain, prior=job_prior(args),
         )
         return main_job.run_main_job(job, options).exit_code

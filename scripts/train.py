@@ -7,8 +7,9 @@
 Every modality uses the paper's recipe (vision: Adam 1e-4, StepLR 7/0.1, augmentation; touch:
 SGD 1e-3 momentum 0.9, weighted sampler, early stopping; audio: log-Mel with masking). All
 modalities share one split by object (stratified grouped k-fold), so test objects are unseen.
-Writes under runs/train/<run>/: config.json, <modality>/{checkpoint.pt, curves.csv, curves.png,
-metrics.json}, fusion/... and summary.json.
+Writes models/<run>/, the one home of models (the main job's, ``run_cell.py --replay``'s and
+``scripts/evaluate.py``'s): config.json, <modality>/{checkpoint.pt, curves.csv, curves.png,
+metrics.json}, fusion/... and summary.json. The defaults are the main job's.
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ import bootstrap
 
 
 def get_args_parser() -> argparse.ArgumentParser:
+    from vamat_classify import model_store
+
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
@@ -43,9 +46,9 @@ def get_args_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--input-size",
-        default="224",
-        choices=["224", "cpu"],
-        help="224: the paper's 256 -> centre crop 224; cpu: 128 -> 112 (and 64 mel bands)",
+        default=model_store.DEFAULT_INPUT_SIZE,
+        choices=["cpu", "224"],
+        help="cpu: 128 -> 112 (and 64 mel bands); 224: the paper's 256 -> centre crop 224",
     )
     parser.add_argument(
         "--strategy",
@@ -53,8 +56,10 @@ def get_args_parser() -> argparse.ArgumentParser:
         choices=["all", "attention", "random"],
         help="train on the samples of one sampling strategy only",
     )
-    parser.add_argument("--epochs", type=int, default=20, help="maximum epochs per modality")
-    parser.add_argument("--batch-size", type=int, default=16, help="samples per batch")
+    parser.add_argument("--epochs", type=int, default=model_store.DEFAULT_EPOCHS,
+                        help="maximum epochs per modality")
+    parser.add_argument("--batch-size", type=int, default=model_store.DEFAULT_BATCH_SIZE,
+                        help="samples per batch")
     parser.add_argument("--lr", type=float, default=None, help="override the recipe's learning rate")
     parser.add_argument("--seed", type=int, default=0, help="seed of the split, the weights and the loaders")
     parser.add_argument("--n-splits", type=int, default=5, help="folds of the object split (test = 1 fold)")
@@ -67,10 +72,11 @@ def get_args_parser() -> argparse.ArgumentParser:
         "or one local torchvision state dict, e.g. ImageNet's; without: from scratch",
     )
     parser.add_argument("--fusion", action="store_true", help="also train the feature-fusion MLP")
-    parser.add_argument("--fusion-epochs", type=int, default=60, help="epochs of the fusion MLP")
+    parser.add_argument("--fusion-epochs", type=int, default=model_store.DEFAULT_FUSION_EPOCHS,
+                        help="epochs of the fusion MLP")
     parser.add_argument("--device", default="cpu", help="torch device, e.g. cpu or cuda")
     parser.add_argument(
-        "--output-dir", type=Path, default=Path("runs/train"), help="parent of the run folder"
+        "--output-dir", type=Path, default=model_store.MODELS_DIR, help="parent of the run folder"
     )
     parser.add_argument("--run-name", default="", help="run folder name (default: time stamp)")
     parser.add_argument(

@@ -8,6 +8,7 @@ import pytest
 
 from vamat_cell import main_job
 from vamat_cell.main_job import JobConfig, split_objects
+from vamat_classify import model_store
 from vamat_sensors.core.object_library import load_object_set
 
 
@@ -57,15 +58,15 @@ def test_episode_settings_are_yaml_the_launcher_accepts() -> None:
 
 
 def test_newest_complete_models_are_found(tmp_path: Path) -> None:
-    assert main_job.newest_models(tmp_path) is None
+    assert model_store.newest_run(tmp_path) is None
     for index, name in enumerate(["old", "new", "partial"]):
-        files = main_job.MODEL_FILES.values() if name != "partial" else ["vision/checkpoint.pt"]
+        files = model_store.MODEL_FILES.values() if name != "partial" else ["vision/checkpoint.pt"]
         for file in files:
             path = tmp_path / name / file
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_bytes(b"")
             os.utime(path, (1000 + index, 1000 + index))
-    assert main_job.newest_models(tmp_path) == tmp_path / "new"
+    assert model_store.newest_run(tmp_path) == tmp_path / "new"
     settings = main_job.model_settings(tmp_path / "new")
     assert any(s.startswith("vision_classifier.checkpoint=") for s in settings)
     assert any(s.startswith("fusion.fusion_checkpoint=") for s in settings)

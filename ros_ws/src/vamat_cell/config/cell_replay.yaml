@@ -4,7 +4,7 @@
 # recorder writes the replay's own bag, from which the decisions are reported against the
 # replayed bag's ground truth. The player's exit (all published) ends the run.
 # The classifiers need their checkpoints, as in the live cell, e.g.
-#   --set vision_classifier.checkpoint=runs/train/<run>/vision/checkpoint.pt (and touch, audio,
+#   --set vision_classifier.checkpoint=models/<run>/vision/checkpoint.pt (and touch, audio,
 #   fusion.fusion_checkpoint); with the live run's checkpoints the decisions are the live ones.
 cell:
   namespace: /

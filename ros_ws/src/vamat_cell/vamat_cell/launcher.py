@@ -15,7 +15,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -50,7 +50,8 @@ class LaunchOptions:
     domain_id: int | None = None  # None: claim a free private domain
     run_id: str | None = None  # None: a time stamp
     settings: tuple[str, ...] = ()  # node.param=value overrides
-    echo_nodes: bool = True  # False: node output goes to the run's logs only (a batch of runs)
+    echo: str = "all"  # which node output lines the console shows: all, warnings (and errors), none
+    watchers: tuple[Callable[[str, str], None], ...] = ()  # see every node output line: (node, line)
 
 
 def default_config_path() -> Path:
@@ -77,11 +78,17 @@ def launch(options: LaunchOptions) -> int:
     plan = prepare(options)
     stop = threading.Event()
     with stop_on_signals(stop), claim_domain(options.domain_id) as claim:
-        return run(plan, claim.domain_id, stop, serve=options.serve, echo_nodes=options.echo_nodes)
+        return run(plan, claim.domain_id, stop, serve=options.serve, echo=options.echo,
+                   watchers=options.watchers)
 
 
 def run(
-    plan: CellPlan, domain_id: int, stop: threading.Event, serve: bool = False, echo_nodes: bool = True
+    plan: CellPlan,
+    domain_id: int,
+    stop: threading.Event,
+    serve: bool = False,
+    echo: str = "all",
+    watchers: Sequence[Callable[[str, str], None]] = (),
 ) -> int:
     """Start the plan's nodes in ``domain_id``, wait until they are up, supervise until ``stop``."""
     logs = plan.run_path / "logs"
@@ -93,7 +100,7 @@ def run(
                                                              sort_keys=False))
     env = isolated_environment(domain_id, dds_profile=installed_config("fastdds.xml"))
     env.update(ROS_LOG_DIR=str(logs / "ros"), RCUTILS_COLORIZED_OUTPUT="0")
-    console = ConsoleSink(sys.stdout if echo_nodes else None, colour=sys.stdout.isatty())
+    console = ConsoleSink(sys.stdout, colour=sys.stdout.isatty(), echo=echo, watchers=watchers)
     supervisor = ProcessSupervisor(env, logs, console)
     logger.info("run %s in ROS domain %d; logs in %s", plan.run_id, domain_id, logs)
     code: int | None = None

@@ -9,7 +9,9 @@
    Markdown report with confusion matrices and the saliency overlays the attention node saw.
 
 Each step is a real cell run through the launcher (every node its own process) or a training
-run from a bag; nothing is shared in memory between them.
+run from a bag; nothing is shared in memory between them. The terminal shows the stages, a bar
+over each run's episodes and over each network's epochs, and the nodes' warnings and errors;
+every node's whole log is in ``runs/<run>/logs/`` (and on the terminal with ``--verbose``).
 """
 
 from __future__ import annotations
@@ -23,18 +25,21 @@ from pathlib import Path
 
 from vamat_cell import launcher
 from vamat_cell.collection import collect, episode_settings
+from vamat_cell.core.episode_progress import EpisodeProgress
 from vamat_cell.core.run_report import EpisodeResult, episode_results, format_table
 from vamat_cell.world_truth import object_materials
+from vamat_classify.model_store import (
+    DEFAULT_EPOCHS,
+    DEFAULT_FUSION_EPOCHS,
+    DEFAULT_INPUT_SIZE,
+    MODELS_DIR,
+    checkpoints,
+    is_complete,
+)
 
 logger = logging.getLogger("vamat_cell.main_job")
 
 REPLAY_CONFIG = "cell_replay.yaml"  # installed beside the default cell.yaml
-MODEL_FILES = {
-    "vision": "vision/checkpoint.pt",
-    "touch": "touch/checkpoint.pt",
-    "audio": "audio/checkpoint.pt",
-    "fusion": "fusion/checkpoint.pt",
-}
 
 
 @dataclass(frozen=True)
@@ -45,10 +50,10 @@ class JobConfig:
     seed: int = 0  # seeds the split, every episode and the training
     held_out_fraction_folds: int = 3  # 1 of this many stratified folds of objects is held out
     objects_per_material: int = 0  # > 0: use only this many objects of each material (quick runs)
-    epochs: int = 12  # training epochs per modality classifier
-    fusion_epochs: int = 60  # epochs of the fusion MLP
-    input_size: str = "cpu"  # "cpu" (112 px, 64 mel bands) or "224" (the paper's input size)
-    models_dir: Path = Path("models")  # trained models, one folder per split and training setting
+    epochs: int = DEFAULT_EPOCHS  # training epochs per modality classifier
+    fusion_epochs: int = DEFAULT_FUSION_EPOCHS  # epochs of the fusion MLP
+    input_size: str = DEFAULT_INPUT_SIZE  # "cpu" (112 px, 64 mel bands) or "224" (the paper's input size)
+    models_dir: Path = MODELS_DIR  # trained models, one folder per split and training setting
     retrain: bool = False  # train again even when matching models exist
     strategies: tuple[str, ...] = ("attention", "random")
     prior: Path | None = None  # the backbones' initial weights (a prior folder); None: from scratch
@@ -97,13 +102,21 @@ def run_main_job(config: JobConfig, base: launcher.LaunchOptions) -> JobResult:
         f"the prior {config.prior}" if config.prior else "scratch (no prior: scripts/pretrain.py builds one)",
     )
     models = config.models_dir / config.models_key(train_objects)
-    if config.retrain or not all((models / name).exists() for name in MODEL_FILES.values()):
+    if config.retrain or not is_complete(models):
         code = collect_and_train(config, base, train_objects, models)
         if code != launcher.EXIT_OK:
             return JobResult(code, [], None, None)
     else:
-        logger.info("reusing the models in %s (--retrain trains new ones)", models)
+        logger.info("stages 1-2/3: reusing the models in %s (--retrain trains new ones)", models)
     return evaluate(config, base, held_out, models)
+
+
+def with_progress(
+    base: launcher.LaunchOptions, description: str
+) -> tuple[launcher.LaunchOptions, EpisodeProgress]:
+    """Return ``base`` with a progress bar over its episodes watching the nodes' output."""
+    progress = EpisodeProgress(description)
+    return dataclasses.replace(base, watchers=(*base.watchers, progress.watch)), progress
 
 
 def collect_and_train(
@@ -112,12 +125,16 @@ def collect_and_train(
     """Record training episodes on the training objects, then train every model from the bag."""
     from vamat_classify.training_run import TrainingOptions, train_models
 
-    logger.info("collecting training episodes on %d objects", len(train_objects))
-    code, bag = collect(base, job_episode_settings(config, train_objects),
-                        f"{base.run_id}-collect" if base.run_id else None)
+    logger.info("stage 1/3: collecting training episodes on %d objects", len(train_objects))
+    options, progress = with_progress(base, "collecting")
+    try:
+        code, bag = collect(options, job_episode_settings(config, train_objects),
+                            f"{base.run_id}-collect" if base.run_id else None)
+    finally:
+        progress.close()
     if code != launcher.EXIT_OK:
         return code
-    logger.info("training the classifiers and the fusion MLP into %s", models)
+    logger.info("stage 2/3: training the classifiers and the fusion MLP into %s", models)
     train_models(
         TrainingOptions(
             bags=(bag,),
@@ -142,8 +159,12 @@ def evaluate(config: JobConfig, base: launcher.LaunchOptions, held_out: list[str
         base, settings=(*job_episode_settings(config, held_out), *model_settings(models), *base.settings)
     )
     plan = launcher.prepare(options)
-    logger.info("evaluating on %d held-out objects into %s", len(held_out), plan.bag_path)
-    code = launcher.launch(dataclasses.replace(options, run_id=plan.run_id))
+    logger.info("stage 3/3: evaluating on %d held-out objects into %s", len(held_out), plan.bag_path)
+    options, progress = with_progress(options, "evaluating")
+    try:
+        code = launcher.launch(dataclasses.replace(options, run_id=plan.run_id))
+    finally:
+        progress.close()
     if not plan.bag_path.exists():
         return JobResult(code or launcher.EXIT_FAILED, [], None, None)
     results = episode_results([plan.bag_path])
@@ -161,21 +182,9 @@ def job_episode_settings(config: JobConfig, objects: list[str]) -> tuple[str, ..
 
 def model_settings(models: Path) -> tuple[str, ...]:
     """Return the --set overrides that load the models of a models folder into the cell."""
-    checkpoints = tuple(
-        f"{m}_classifier.checkpoint={(models / MODEL_FILES[m]).absolute()}"
-        for m in ("vision", "touch", "audio")
-    )
-    return (*checkpoints, f"fusion.fusion_checkpoint={(models / MODEL_FILES['fusion']).absolute()}")
-
-
-def newest_models(models_dir: Path) -> Path | None:
-    """Return the most recently trained complete models folder under ``models_dir``, if any."""
-    complete = [
-        folder
-        for folder in models_dir.glob("*")
-        if all((folder / name).exists() for name in MODEL_FILES.values())
-    ]
-    return max(complete, key=lambda folder: (folder / MODEL_FILES["fusion"]).stat().st_mtime, default=None)
+    paths = {model: path.absolute() for model, path in checkpoints(models).items()}
+    return (*(f"{m}_classifier.checkpoint={paths[m]}" for m in ("vision", "touch", "audio")),
+            f"fusion.fusion_checkpoint={paths['fusion']}")
 
 
 def replay(options: launcher.LaunchOptions, replayed_bag: Path, models: Path | None) -> int:
@@ -190,7 +199,11 @@ def replay(options: launcher.LaunchOptions, replayed_bag: Path, models: Path | N
     settings = (f"bag_player.bag={replayed_bag.absolute()}", *(model_settings(models) if models else ()))
     options = dataclasses.replace(options, settings=(*settings, *options.settings))
     plan = launcher.prepare(options)  # fixes the run id, so that the replay's own bag is known
-    code = launcher.launch(dataclasses.replace(options, run_id=plan.run_id))
+    options, progress = with_progress(options, "replaying")
+    try:
+        code = launcher.launch(dataclasses.replace(options, run_id=plan.run_id))
+    finally:
+        progress.close()
     try:
         results = episode_results([plan.bag_path], ground_truth_bags=[replayed_bag])
     except BagReadError as error:

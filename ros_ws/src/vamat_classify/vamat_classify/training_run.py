@@ -26,6 +26,12 @@ from vamat_classify.core.plots import plot_learning_curves, write_curves_csv
 from vamat_classify.core.preprocess import PreprocessConfig
 from vamat_classify.core.priors import initialisation_name
 from vamat_classify.core.training import recipe
+from vamat_classify.model_store import (
+    DEFAULT_BATCH_SIZE,
+    DEFAULT_EPOCHS,
+    DEFAULT_FUSION_EPOCHS,
+    DEFAULT_INPUT_SIZE,
+)
 
 LOGGER = logging.getLogger(__name__)
 
@@ -37,10 +43,10 @@ class TrainingOptions:
     bags: tuple[Path, ...]  # rosbag2 MCAP bag folders of the cell
     modalities: tuple[str, ...] = ("vision", "touch", "audio")
     backbone: str = "resnet18"  # resnet18, densenet121 or efficientnet_b0
-    input_size: str = "224"  # "224": 256 -> centre crop 224; "cpu": 128 -> 112 (64 mel bands)
+    input_size: str = DEFAULT_INPUT_SIZE  # "cpu": 128 -> 112 (64 mel bands); "224": 256 -> crop 224
     strategy: str = "all"  # train on the samples of one sampling strategy only, or all
-    epochs: int = 20  # maximum epochs per modality
-    batch_size: int = 16
+    epochs: int = DEFAULT_EPOCHS  # maximum epochs per modality
+    batch_size: int = DEFAULT_BATCH_SIZE
     lr: float | None = None  # None: the recipe's learning rate
     seed: int = 0  # seeds the split, the weights and the loaders
     n_splits: int = 5  # folds of the object split
@@ -48,7 +54,7 @@ class TrainingOptions:
     hold_out_test: bool = True  # False: the test fold trains too (the cell tests on other objects)
     init_weights: Path | None = None  # a prior folder or one local state dict; None: from scratch
     fusion: bool = False  # also train the feature-fusion MLP
-    fusion_epochs: int = 60
+    fusion_epochs: int = DEFAULT_FUSION_EPOCHS
     device: str = "cpu"
     cache_dir: Path = Path("runs/cache")  # extracted bag samples, keyed by bag content
 

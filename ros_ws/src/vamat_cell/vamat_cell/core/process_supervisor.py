@@ -18,10 +18,12 @@ import subprocess
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
+
+from tqdm import tqdm
 
 from vamat_cell.core.cell_plan import NodeLaunch
 
@@ -82,12 +84,33 @@ def describe_returncode(returncode: int) -> str:
     return f"exit code {returncode}"
 
 
-class ConsoleSink:
-    """Write node output lines to one stream, ``[name]``-prefixed, one whole line at a time."""
+#: What the console shows of the nodes' output: every line, warnings and errors only, or nothing.
+ECHO_LEVELS = ("all", "warnings", "none")
+#: How rcutils starts a log line below warning severity (RCUTILS_CONSOLE_OUTPUT_FORMAT's default).
+QUIET_SEVERITIES = ("[INFO]", "[DEBUG]")
 
-    def __init__(self, stream: TextIO | None, colour: bool = False) -> None:
+
+def is_notable(line: str) -> bool:
+    """Whether a node's output line is a warning, an error or not a log line (a traceback, a crash)."""
+    return not line.startswith(QUIET_SEVERITIES)
+
+
+class ConsoleSink:
+    """Write node output lines to one stream, ``[name]``-prefixed, one whole line at a time.
+
+    ``echo`` says which lines the stream gets (``ECHO_LEVELS``); every line goes to the
+    ``watchers`` (a progress display reads the orchestrator's) whatever it shows. Lines are
+    written with ``tqdm.write``, so that they do not break a progress bar on the same console.
+    """
+
+    def __init__(self, stream: TextIO | None, colour: bool = False, echo: str = "all",
+                 watchers: Sequence[Callable[[str, str], None]] = ()) -> None:
+        if echo not in ECHO_LEVELS:
+            raise ValueError(f"echo must be one of {ECHO_LEVELS}, not {echo!r}")
         self._stream: TextIO | None = stream
         self._colour = colour
+        self._echo = echo
+        self._watchers = tuple(watchers)
         self._lock = threading.Lock()
         self._colours: dict[str, str] = {}
 
@@ -97,10 +120,13 @@ class ConsoleSink:
             colour = self._colours.setdefault(name, COLOURS[len(self._colours) % len(COLOURS)])
             prefix = f"{colour}{prefix}{RESET}"
         with self._lock:
-            if self._stream is None:
+            for watcher in self._watchers:
+                watcher(name, line)
+            shown = self._echo == "all" or (self._echo == "warnings" and is_notable(line))
+            if self._stream is None or not shown:
                 return
             try:
-                self._stream.write(f"{prefix} {line}\n")
+                tqdm.write(f"{prefix} {line}", file=self._stream)
                 self._stream.flush()
             except (OSError, ValueError):  # the console went away: keep draining into the logs
                 self._stream = None
