@@ -1,12 +1,7 @@
-# The recorder: every topic of the graph and every service event, into <output_dir>/<run_id>/.
+# The recorder node's settings in the default cell. Every parameter, its default and its meaning
+# is declared once, in vamat_cell/recorder_node.py;
+# `ros2 param describe /recorder <name>` shows them on a running cell.
+# Set a value here (or with run_cell.py --set recorder.<name>=<value>) to change it, e.g.
+#   compression: zstd   # about half the size, at some CPU while the cell runs.
 recorder:
-  ros__parameters:
-    output_dir: bags            # one folder per run below this (relative to the working directory)
-    run_id: ""                  # empty: the start time, YYYYmmdd-HHMMSS; an existing run is never overwritten
-    # exclude_topics: ["^/parameter_events$"]   # regular expressions of topics not to record (default: none)
-    include_hidden: false       # also hidden topics (a name part starting with '_'); service events always
-    discovery_period_s: 0.5     # how often new topics are looked for, s
-    queue_depth: 1000           # keep-last depth of each subscription, messages
-    chunk_size: 262144          # MCAP chunk size, bytes
-    compression: none           # MCAP chunk compression: none (least CPU while the cell runs), lz4 or zstd (smaller)
-    flush_interval_s: 0.5       # flush to disk at least this often, s: a crash loses at most this much
+  ros__parameters: {}

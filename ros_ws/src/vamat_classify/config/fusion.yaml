@@ -1,6 +1,7 @@
-# fusion: one MaterialDecision per ended episode.
+# The fusion node's settings in the default cell. Every parameter, its default and its meaning
+# is declared once, in vamat_classify/fusion_node.py;
+# `ros2 param describe /fusion <name>` shows them on a running cell.
+# Set a value here (or with run_cell.py --set fusion.<name>=<value>) to change it; without
+# `fusion_checkpoint` (models/<run>/fusion/checkpoint.pt) it averages the votes.
 fusion:
-  ros__parameters:
-    fusion_checkpoint: ""              # models/<run>/fusion/checkpoint.pt; empty: mean probability
-    grace_s: 20.0                      # s to wait after END for trailing votes (a cold model may be slow)
-    modalities: [vision, touch, audio]
+  ros__parameters: {}

@@ -1,5 +1,7 @@
-# vision_classifier: votes on every cell/samples/vision sample.
+# The vision_classifier node's settings in the default cell. Every parameter, its default and its meaning
+# is declared once, in vamat_classify/classifier_node.py;
+# `ros2 param describe /vision_classifier <name>` shows them on a running cell.
+# Set a value here (or with run_cell.py --set vision_classifier.<name>=<value>) to change it; `checkpoint`
+# is required: models/<run>/vision/checkpoint.pt (the main job and --replay set it).
 vision_classifier:
-  ros__parameters:
-    checkpoint: ""      # required: models/<run>/vision/checkpoint.pt from scripts/train.py
-    device: cpu         # torch device, e.g. cpu or cuda
+  ros__parameters: {}

@@ -1,7 +1,7 @@
-# The scene (vamat_sensors scene_node): which object set the cell works on. Read-only at run time.
+# The scene node's settings in the default cell. Every parameter, its default and its meaning
+# is declared once, in vamat_sensors/scene_node.py (PARAMETERS);
+# `ros2 param describe /scene <name>` shows them on a running cell.
+# Set a value here (or with run_cell.py --set scene.<name>=<value>) to change it, e.g.
+#   object_set: pybullet_examples.
 scene:
-  ros__parameters:
-    object_set: study63      # packaged set name (study63, pybullet_examples) or a manifest path
-    frame_id: object         # frame of the object and its mesh
-    initial_object: ""       # object id to load at start-up; empty: wait for scene/load_object
-    use_mesh_cache: true     # cache generated meshes under $VAMAT_CACHE_DIR or ~/.cache/vamat
+  ros__parameters: {}

@@ -24,7 +24,7 @@ from vamat_sensors.sensor_node import SimulatedSensorNode
 #: Every parameter: name -> (default, description). Defaults also live in config/camera.yaml.
 PARAMETERS: dict[str, tuple[object, str]] = {
     "object_set": ("study63", "object set name or manifest path; must match the scene node's"),
-    "width": (256, "image width, pixels"),
+    "width": (256, "image width, pixels (ObjectFolder renders 256 x 256; the study crops 224)"),
     "height": (256, "image height, pixels"),
     "vertical_fov_deg": (45.0, "vertical field of view, degrees"),
     "near_m": (0.01, "near clipping distance, m"),

@@ -29,10 +29,10 @@ from vamat_sensors.sensor_node import SimulatedSensorNode
 #: Every parameter: name -> (default, description). Defaults also live in config/impact_audio.yaml.
 PARAMETERS: dict[str, tuple[object, str]] = {
     "object_set": ("study63", "object set name or manifest path; must match the scene node's"),
-    "resolution": (24, "voxels along the object's longest extent for the modal analysis"),
+    "resolution": (24, "voxels along the object's longest extent for the modal analysis (ObjectFolder: 32)"),
     "max_dofs": (12000, "coarsen bulky objects to at most this many FEM DOFs (0: never)"),
     "n_modes": (40, "elastic modes computed per object (those in 20 Hz - 20 kHz are kept)"),
-    "duration_s": (2.0, "clip length, s"),
+    "duration_s": (2.0, "clip length, s (ObjectFolder 2.0 renders 2 s)"),
     "sample_rate_hz": (44100, "microphone sample rate, Hz"),
     "snr_db": (40.0, "clip RMS over microphone-noise RMS, dB"),
     "max_force_n": (100.0, "largest peak force a strike may ask for, N"),
