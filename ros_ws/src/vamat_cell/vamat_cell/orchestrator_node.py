@@ -167,31 +167,26 @@ class OrchestratorNode(Node):
         inward = [conversions.inward(normal) for normal in plan.interest_points.normals]
         points = list(zip(plan.interest_points.points, inward, strict=True))
         seed = spec.sample_seed
+
+        def probes(srv_type: Any, modality: str, force_n: float) -> list[Any]:
+            return [
+                srv_type.Request(
+                    point=point,
+                    direction=direction,
+                    force_n=force_n,
+                    seed=seed(modality, index),
+                    object_id=spec.object_id,
+                )
+                for index, (point, direction) in enumerate(points)
+            ]
+
         requests = {
             "vision": [
                 CaptureView.Request(camera_pose=pose, seed=seed("vision", index), object_id=spec.object_id)
                 for index, pose in enumerate(plan.viewpoints.poses)
             ],
-            "touch": [
-                TactileProbe.Request(
-                    point=point,
-                    direction=direction,
-                    force_n=touch_force,
-                    seed=seed("touch", index),
-                    object_id=spec.object_id,
-                )
-                for index, (point, direction) in enumerate(points)
-            ],
-            "audio": [
-                ImpactProbe.Request(
-                    point=point,
-                    direction=direction,
-                    force_n=strike_force,
-                    seed=seed("audio", index),
-                    object_id=spec.object_id,
-                )
-                for index, (point, direction) in enumerate(points)
-            ],
+            "touch": probes(TactileProbe, "touch", touch_force),
+            "audio": probes(ImpactProbe, "audio", strike_force),
         }
         to_sample = {
             "vision": lambda index, view: conversions.vision_sample(
