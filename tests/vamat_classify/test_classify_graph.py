@@ -13,8 +13,8 @@ from vamat_classify.checkpoint import save_checkpoint
 from vamat_classify.core.dataset import object_materials, split_by_object
 from vamat_classify.core.experiment import train_classifier
 from vamat_classify.core.training import recipe
-from vamat_classify.latched_inputs import LATCHED_INPUT_QOS
 from vamat_common import conversions
+from vamat_common.qos import CELL_STREAM
 from vamat_msgs.msg import EpisodeEvent, MaterialDecision, MaterialVote, Sample
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -47,7 +47,7 @@ def test_classifier_refuses_to_start_without_a_checkpoint(start_node) -> None:
 
 @pytest.mark.graph
 def test_fusion_gets_events_sent_before_it_matched_and_skips_older_ones(start_node, ros_client) -> None:
-    episodes = ros_client.node.create_publisher(EpisodeEvent, "/cell/episode", LATCHED_INPUT_QOS)
+    episodes = ros_client.node.create_publisher(EpisodeEvent, "/cell/episode", CELL_STREAM)
     def end(episode_id: str) -> EpisodeEvent:
         return EpisodeEvent(episode_id=episode_id, object_id="o1", strategy="random",
                             event=EpisodeEvent.END, n_vision=1)
@@ -71,8 +71,8 @@ def test_samples_become_votes_and_a_decision(start_node, ros_client, vision_chec
     fusion = start_node("vamat_classify", "fusion", params={"grace_s": 20.0})
     votes = ros_client.subscribe(MaterialVote, "/classify/vision/votes", QOS)
     decisions = ros_client.subscribe(MaterialDecision, "/fusion/decision", QOS)
-    samples = ros_client.node.create_publisher(Sample, "/cell/samples/vision", LATCHED_INPUT_QOS)
-    episodes = ros_client.node.create_publisher(EpisodeEvent, "/cell/episode", LATCHED_INPUT_QOS)
+    samples = ros_client.node.create_publisher(Sample, "/cell/samples/vision", CELL_STREAM)
+    episodes = ros_client.node.create_publisher(EpisodeEvent, "/cell/episode", CELL_STREAM)
     def connected() -> bool:
         # Votes go to the fusion node as well as to this client: both must be in the graph.
         return (samples.get_subscription_count() >= 1 and episodes.get_subscription_count() >= 1
