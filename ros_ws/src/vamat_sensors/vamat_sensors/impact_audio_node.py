@@ -16,22 +16,23 @@ from pathlib import Path
 import numpy as np
 from std_msgs.msg import Header
 
+from vamat_common import conversions
+from vamat_common.nodes import spin_node
 from vamat_msgs.msg import AudioClip
 from vamat_msgs.srv import ImpactProbe
-from vamat_sensors import conversions
 from vamat_sensors.core.impact_sound import StrikeConfig, synthesize_strike
 from vamat_sensors.core.modal_analysis import ModalAnalysisError, ModalCache, ModalModel
 from vamat_sensors.core.probe_request import ProbeError, validate_probe
 from vamat_sensors.core.scene_object import SceneObject
-from vamat_sensors.sensor_node import SimulatedSensorNode, spin_node
+from vamat_sensors.sensor_node import SimulatedSensorNode
 
 #: Every parameter: name -> (default, description). Defaults also live in config/impact_audio.yaml.
 PARAMETERS: dict[str, tuple[object, str]] = {
     "object_set": ("study63", "object set name or manifest path; must match the scene node's"),
-    "resolution": (24, "voxels along the object's longest extent for the modal analysis"),
+    "resolution": (24, "voxels along the object's longest extent for the modal analysis (ObjectFolder: 32)"),
     "max_dofs": (12000, "coarsen bulky objects to at most this many FEM DOFs (0: never)"),
     "n_modes": (40, "elastic modes computed per object (those in 20 Hz - 20 kHz are kept)"),
-    "duration_s": (2.0, "clip length, s"),
+    "duration_s": (2.0, "clip length, s (ObjectFolder 2.0 renders 2 s)"),
     "sample_rate_hz": (44100, "microphone sample rate, Hz"),
     "snr_db": (40.0, "clip RMS over microphone-noise RMS, dB"),
     "max_force_n": (100.0, "largest peak force a strike may ask for, N"),
@@ -148,5 +149,5 @@ class ImpactAudioNode(SimulatedSensorNode):
         super().destroy_node()
 
 
-def main(args: list[str] | None = None) -> None:
-    spin_node(ImpactAudioNode, args)
+def main(args: list[str] | None = None) -> int:
+    return spin_node(ImpactAudioNode, args)

@@ -12,27 +12,28 @@ from dataclasses import dataclass
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
+from vamat_common import conversions
+from vamat_common.nodes import spin_node
 from vamat_msgs.srv import TactileProbe
-from vamat_sensors import conversions
 from vamat_sensors.core.gel import GelConfig
 from vamat_sensors.core.probe_request import ProbeError, validate_probe
 from vamat_sensors.core.scene_object import SceneObject
 from vamat_sensors.core.tactile import TactileConfig, TactileSensor
 from vamat_sensors.core.tactile_shading import ShadingConfig
-from vamat_sensors.sensor_node import SimulatedSensorNode, spin_node
+from vamat_sensors.sensor_node import SimulatedSensorNode
 
 #: Every parameter: name -> (default, description). Defaults also live in config/tactile.yaml.
 PARAMETERS: dict[str, tuple[object, str]] = {
     "object_set": ("study63", "object set name or manifest path; must match the scene node's"),
     "image_width": (120, "tactile image width, pixels (TACTO's DIGIT: 120; the DIGIT's QVGA stream: 240)"),
     "image_height": (160, "tactile image height, pixels (TACTO's DIGIT: 160; the DIGIT's QVGA stream: 320)"),
-    "gel_width_m": (0.020, "gel extent along the image's x axis, m"),
+    "gel_width_m": (0.020, "gel extent along the image's x axis, m (TACTO's DIGIT gel: 20 x 30 mm)"),
     "gel_height_m": (0.030, "gel extent along the image's y axis, m"),
     "gel_stiffness_pa": (3.0e5, "Young's modulus of the elastomer, Pa"),
     "gel_thickness_m": (0.002, "elastomer thickness, m (with the modulus: the gel's spring rate)"),
     "max_force_n": (100.0, "largest force a probe may ask for, N (TACTO's range: 0-100 N)"),
-    "max_press_depth_m": (0.005, "deepest press the gel allows, m; beyond it the sensor bottoms out"),
-    "noise_std": (7.0, "Gaussian pixel noise, levels of 255"),
+    "max_press_depth_m": (0.005, "deepest press the gel allows, m (TACTO's 5 mm); then it bottoms out"),
+    "noise_std": (7.0, "Gaussian pixel noise, levels of 255 (TACTO's DIGIT)"),
     "surface_tolerance_m": (0.001, "how far a probed point may lie from the surface, m"),
     "frame_id": ("digit_optical_frame", "frame id of the tactile images"),
 }
@@ -104,5 +105,5 @@ class TactileNode(SimulatedSensorNode):
         return response
 
 
-def main(args: list[str] | None = None) -> None:
-    spin_node(TactileNode, args)
+def main(args: list[str] | None = None) -> int:
+    return spin_node(TactileNode, args)
