@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import sys
 import threading
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from typing import Any
 
 import rclpy
@@ -200,15 +200,14 @@ class OrchestratorNode(Node):
             ),
         }
         depth = self.config.queue_depth
-        return {
-            modality: (
-                to_sample[modality](index, answer)
-                for index, answer in enumerate(
-                    self._callers[SENSING_SERVICES[modality]].answers(requests[modality], depth)
-                )
-            )
-            for modality in MODALITIES
-        }
+
+        def stream(modality: str) -> Iterator[Sample]:
+            """One modality's samples; a function, so that each stream keeps its own modality."""
+            answers = self._callers[SENSING_SERVICES[modality]].answers(requests[modality], depth)
+            for index, answer in enumerate(answers):
+                yield to_sample[modality](index, answer)
+
+        return {modality: stream(modality) for modality in MODALITIES}
 
     def publish_sample(self, modality: str, sample: Sample) -> None:
         self._sample_pubs[modality].publish(sample)
