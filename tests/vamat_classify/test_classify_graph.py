@@ -105,3 +105,23 @@ def test_samples_become_votes_and_a_decision(start_node, ros_client, vision_chec
         topics = [topic for topic, _ in ros_client.node.get_subscriber_names_and_types_by_node(name, "/")]
         assert topics and not any(topic.endswith("scene/ground_truth") for topic in topics), topics
     assert ros_client.node.count_subscribers("/scene/ground_truth") == 0
+
+
+@pytest.mark.graph
+@pytest.mark.parametrize(("executable", "params", "reason"), [
+    ("vision_classifier", [], "no checkpoint configured for the vision classifier"),
+    ("fusion", ["-p", "grace_s:=-1.0"], "grace_s must be >= 0"),
+])
+def test_a_node_without_what_it_needs_refuses_to_start_in_one_line(executable: str, params: list[str],
+                                                                  reason: str, ros_domain: int) -> None:
+    import os
+    import subprocess
+
+    from conftest import executable_path
+
+    result = subprocess.run([str(executable_path("vamat_classify", executable)), "--ros-args", *params],
+                            capture_output=True, text=True, timeout=120,
+                            env={**os.environ, "ROS_DOMAIN_ID": str(ros_domain)})
+    output = result.stdout + result.stderr
+    assert result.returncode == 1, output
+    assert f"refusing to start: {reason}" in output and "Traceback" not in output, output

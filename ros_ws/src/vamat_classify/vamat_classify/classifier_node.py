@@ -11,9 +11,7 @@ import sys
 import traceback
 from dataclasses import dataclass
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from vamat_classify import conversions
@@ -21,6 +19,7 @@ from vamat_classify.checkpoint import HOW_TO_TRAIN, CheckpointError, load_checkp
 from vamat_classify.core.classifier import MaterialClassifier
 from vamat_classify.core.dataset import MODALITIES
 from vamat_classify.latched_inputs import StartTime
+from vamat_common.nodes import spin_node
 from vamat_common.qos import CELL_STREAM_INPUT, VOTES
 from vamat_msgs.msg import MaterialVote, Sample
 
@@ -93,21 +92,8 @@ class ClassifierNode(Node):
 
 
 def main(args: list[str] | None = None, modality: str = "vision") -> int:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ClassifierNode(modality)
-        rclpy.spin(node)
-    except ClassifierStartError as error:
-        rclpy.logging.get_logger(f"{modality}_classifier").fatal(f"refusing to start: {error}")
-        return 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(lambda: ClassifierNode(modality), args, refusals={ClassifierStartError: 1},
+                     logger_name=f"{modality}_classifier")
 
 
 def main_vision(args: list[str] | None = None) -> int:

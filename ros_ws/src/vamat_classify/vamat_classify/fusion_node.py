@@ -14,9 +14,7 @@ import sys
 import traceback
 from dataclasses import dataclass
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -26,6 +24,7 @@ from vamat_classify.core.dataset import MODALITIES
 from vamat_classify.core.episode import EpisodeFuser
 from vamat_classify.core.fusion import fusion_from_payload
 from vamat_classify.latched_inputs import StartTime
+from vamat_common.nodes import spin_node
 from vamat_common.qos import CELL_STREAM_INPUT, VOTES
 from vamat_msgs.msg import EpisodeEvent, MaterialDecision, MaterialVote
 
@@ -122,33 +121,9 @@ class FusionNode(Node):
             self.get_logger().info(f"{episode_id}: {decision.predicted} ({decision.method})")
 
 
-class FusionStartError(RuntimeError):
-    """The fusion node cannot start (bad parameters or fusion checkpoint)."""
-
-
-def make_node() -> FusionNode:
-    try:
-        return FusionNode()
-    except (CheckpointError, ValueError) as error:
-        raise FusionStartError(str(error)) from error
-
-
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = make_node()
-        rclpy.spin(node)
-    except FusionStartError as error:
-        rclpy.logging.get_logger("fusion").fatal(f"refusing to start: {error}")
-        return 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    # A bad parameter or fusion checkpoint is a refusal to start: one line, exit code 1.
+    return spin_node(FusionNode, args, refusals={CheckpointError: 1, ValueError: 1}, logger_name="fusion")
 
 
 if __name__ == "__main__":

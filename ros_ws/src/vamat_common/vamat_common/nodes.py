@@ -55,13 +55,14 @@ def spin_node(
     rclpy.init(args=args)
     node = None
     try:
-        node = node_factory()
+        try:
+            node = node_factory()
+        except tuple(refusals) as error:  # only while starting: a running node's errors are not refusals
+            rclpy.logging.get_logger(logger_name or "vamat").fatal(f"refusing to start: {error}")
+            return next(code for kind, code in refusals.items() if isinstance(error, kind))
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except tuple(refusals) as error:
-        rclpy.logging.get_logger(logger_name or "vamat").fatal(f"refusing to start: {error}")
-        return next(code for kind, code in refusals.items() if isinstance(error, kind))
     finally:
         if node is not None:
             node.destroy_node()
