@@ -41,9 +41,12 @@ class FeatureConfig:
     """Operator sizes of the image features (pixels of the input image unless said otherwise)."""
 
     pyramid: PyramidSpec = PyramidSpec()
-    gabor_size_px: int = 9  # Gabor kernel side, applied at every pyramid level
-    gabor_sigma_px: float = 2.0  # Gaussian envelope standard deviation
-    gabor_wavelength_px: float = 7.0  # carrier wavelength
+    # Gabor filters, applied at every pyramid level. A 4 px period is the centre of a dyadic
+    # level's band (2 to 8 px), as in the oriented pyramid Itti's Gabor pyramids come from
+    # (Greenspan et al. 1994); the envelope spans about one period (an octave's bandwidth).
+    gabor_size_px: int = 7  # kernel side
+    gabor_sigma_px: float = 1.5  # Gaussian envelope standard deviation
+    gabor_wavelength_px: float = 4.0  # carrier wavelength
     gabor_aspect: float = 0.5  # envelope aspect ratio (elongated along the bar)
     contrast_window_px: int = 80  # the paper's 80x80 luminance-variance window (GBVS: 0.1 x rows)
     entropy_window_px: int = 9  # the paper's 9x9 entropy neighbourhood
@@ -151,10 +154,12 @@ def orientation_map(rgb: np.ndarray, config: FeatureConfig = FeatureConfig()) ->
 def contrast_map(rgb: np.ndarray, config: FeatureConfig = FeatureConfig()) -> np.ndarray:
     """Return C_con: the local luminance standard deviation in a square window (Harel et al.).
 
-    The variance comes from box filters of I and I^2; the window is clipped to the image size.
+    The variance comes from box filters of I and I^2; the window is clipped to the image size and
+    made odd (the paper's 80 px becomes 81), so that it is centred on its pixel and the map of a
+    mirrored image is the mirrored map.
     """
     intensity = intensity_image(rgb)
-    side = int(min(config.contrast_window_px, *intensity.shape[:2]))
+    side = int(min(config.contrast_window_px, *intensity.shape[:2])) | 1
     window = (side, side)
     mean = cv2.boxFilter(intensity, cv2.CV_32F, window, borderType=cv2.BORDER_REFLECT)
     mean_sq = cv2.boxFilter(intensity * intensity, cv2.CV_32F, window, borderType=cv2.BORDER_REFLECT)

@@ -7,6 +7,19 @@ Itti et al. (1998) use nine levels and delta in {3, 4}; ``PyramidSpec(deltas=(3,
 Across-scale sums are formed at the finest centre level (Itti sums at level 4, which at vamat's
 capture size of a few hundred pixels is a 16x16 map: too coarse to pick salient pixels from), and
 conspicuity maps are returned at the input size so that all eight share one pixel grid.
+
+Borders: every filter reflects the image at the frame (the mirror line on the frame itself), so a
+uniform background stays uniform up to the edge and an element at the frame keeps its full
+response; nothing near the frame is attenuated (SaliencyToolbox's border attenuation would ramp an
+odd element at the frame towards zero). Two alternatives measured worse on the pop-out displays
+and the study objects: averaging over the in-frame pixels only (normalised convolution) turns a
+thin strip of background between an object and the frame into a bar, and replicating the edge
+pixels smears texture into streaks. What let the frame win before was N(.) stretching the
+coarsest pair, whose surround is 2x2 pixels, to full range: ``across_scale_sum`` weights the pairs
+of a feature by their strength instead. The one remaining way the frame can win is the mirrored
+twin of an object a coarse pixel from the frame, which the coarsest oriented filters see as a bar
+across it (1 of 378 study63 exploration views). The pyramid is registered on pixel centres, so
+every map is mirror-true.
 """
 
 from __future__ import annotations
@@ -20,6 +33,11 @@ import numpy as np
 #: Local maxima below this fraction of the map's maximum are ignored by N(.) (Walther's
 #: SaliencyToolbox ``maxNormalizeStd`` uses the same 10 % threshold).
 LOCAL_MAXIMA_THRESHOLD = 0.1
+#: Centre-surround differences of image features (inputs in [0, 1]) up to this size are float
+#: rounding, not features (one grey level is 3.9e-3): N(.) would stretch them into a full map.
+FEATURE_FLOOR = 1e-5
+#: The 5-tap binomial kernel of Burt and Adelson's pyramid (and of cv2.pyrDown).
+BINOMIAL_KERNEL = np.array([1.0, 4.0, 6.0, 4.0, 1.0], dtype=np.float32) / 16.0
 
 
 @dataclass(frozen=True)
@@ -48,17 +66,25 @@ class PyramidSpec:
 
 
 def gaussian_pyramid(image: np.ndarray, levels: int) -> list[np.ndarray]:
-    """Return a dyadic Gaussian pyramid (level 0 = the image) of float32 maps.
+    """Return a dyadic Gaussian pyramid (level 0 = the image) of float32 maps, registered on pixel centres.
 
-    Levels that would be smaller than 1x1 repeat the last level, so tiny images still work.
+    Each level blurs the previous one with the binomial kernel of ``cv2.pyrDown`` (reflecting
+    at the frame) and then averages it over 2x2 pixels (``cv2.resize``, INTER_AREA), so that a
+    coarse pixel sits at the centre of the fine pixels it summarises: the convention
+    ``resize_to`` upsamples with. (``cv2.pyrDown`` keeps every other pixel, which puts a surround
+    (2^k - 1) / 2 pixels towards the bottom right of its centre, k levels apart.) Odd sizes round
+    up. Levels that would be smaller than 1x1 repeat the last level, so tiny images still work.
     """
     pyramid = [np.asarray(image, dtype=np.float32)]
     for _ in range(1, levels):
         previous = pyramid[-1]
         if min(previous.shape[:2]) < 2:
             pyramid.append(previous)
-        else:
-            pyramid.append(cv2.pyrDown(previous))
+            continue
+        blurred = cv2.sepFilter2D(previous, cv2.CV_32F, BINOMIAL_KERNEL, BINOMIAL_KERNEL,
+                                  borderType=cv2.BORDER_REFLECT)
+        rows, cols = previous.shape[:2]
+        pyramid.append(cv2.resize(blurred, ((cols + 1) // 2, (rows + 1) // 2), interpolation=cv2.INTER_AREA))
     return pyramid
 
 
@@ -110,10 +136,22 @@ def normalise(feature_map: np.ndarray, maximum: float = 1.0) -> np.ndarray:
 
 
 def across_scale_sum(maps: list[np.ndarray], shape: tuple[int, int]) -> np.ndarray:
-    """Return the point-by-point sum of the normalised maps, each resized to ``shape`` (Itti's (+))."""
+    """Return Itti's (+): the point-by-point sum of the normalised maps, each resized to ``shape``.
+
+    The maps are the centre-surround pairs of one feature, so they share a unit: each N(map)
+    is weighted by its peak relative to the strongest pair's. (Itti stretches every pair to the
+    same range, which lets the coarsest pair, whose 2x2 px surround sees only the outline of a
+    texture and the frame, outvote the pair that resolves the odd element.) A feature whose pairs
+    never exceed FEATURE_FLOOR is absent and sums to zero.
+    """
     total = np.zeros(shape, dtype=np.float32)
-    for feature_map in maps:
-        total += normalise(resize_to(feature_map, shape))
+    resized = [resize_to(feature_map, shape) for feature_map in maps]
+    peaks = [float(np.max(m)) if m.size else 0.0 for m in resized]
+    strongest = max(peaks, default=0.0)
+    if strongest <= FEATURE_FLOOR:
+        return total
+    for feature_map, peak in zip(resized, peaks, strict=True):
+        total += normalise(feature_map) * (peak / strongest)
     return total
 
 

@@ -59,11 +59,12 @@ def radial_symmetry(grey: np.ndarray, config: SymmetryConfig = SymmetryConfig())
         orientation = np.zeros(rows * cols, dtype=np.float64)
         strength = np.zeros(rows * cols, dtype=np.float64)
         for sign in (1.0, -1.0):  # positively and negatively affected pixels
-            px = np.clip(np.round(xs + sign * n * ux).astype(np.int64), 0, cols - 1)
-            py = np.clip(np.round(ys + sign * n * uy).astype(np.int64), 0, rows - 1)
-            index = py * cols + px
+            px = np.round(xs + sign * n * ux).astype(np.int64)
+            py = np.round(ys + sign * n * uy).astype(np.int64)
+            inside = (px >= 0) & (px < cols) & (py >= 0) & (py < rows)  # a vote off the frame is lost
+            index = py[inside] * cols + px[inside]
             orientation += sign * np.bincount(index, minlength=rows * cols)
-            strength += sign * np.bincount(index, weights=mag, minlength=rows * cols)
+            strength += sign * np.bincount(index, weights=mag[inside], minlength=rows * cols)
         kappa = 8.0 if n == 1 else 9.9
         clipped = np.clip(orientation, -kappa, kappa)
         f_n = (strength / kappa) * (np.abs(clipped) / kappa) ** config.alpha

@@ -1,0 +1,136 @@
+"""Benchmark: how well the attention maps do what Itti-Koch's do, counted over many images.
+
+The property tests (tests/vamat_attention/test_attention_popout.py) assert on a few dozen cases;
+this counts over more and prints the figures the docs quote: the pop-out success rate per channel
+over seeded odd-one-out displays, the odd vertical bar among horizontal ones, the worst mirror
+correlation per map (rendered study63 views and random scenes), and how often the combined map of
+a study63 exploration view peaks on the object. Point PYTHONPATH at another vamat_attention to
+measure that one on the same images.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from vamat_attention.core import feature_maps
+from vamat_attention.core.planner import AttentionPlanner, Capture, PlannerConfig, object_mask
+from vamat_attention.core.symmetry import symmetry_map
+from vamat_attention.core.view_geometry import exploration_poses
+from vamat_sensors.core.object_library import load_object_set
+from vamat_sensors.core.renderer import Renderer
+
+REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO / "tests" / "vamat_attention"))
+from attention_displays import (  # noqa: E402
+    CHANNELS,
+    DisplaySpec,
+    mirror_correlation,
+    random_scene,
+    render,
+    seeded_spec,
+)
+
+pytestmark = pytest.mark.benchmark
+DISPLAYS_PER_CHANNEL = 200
+SCENES = 30
+MAPS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
+    "intensity": feature_maps.intensity_map,
+    "colour": feature_maps.colour_map,
+    "orientation": feature_maps.orientation_map,
+    "contrast": feature_maps.contrast_map,
+    "entropy": feature_maps.entropy_map,
+    "dkl": feature_maps.dkl_map,
+    "symmetry": symmetry_map,
+}
+
+
+def test_popout_rates_per_channel() -> None:
+    print(
+        f"\npop-out over {DISPLAYS_PER_CHANNEL} seeded displays per channel (vamat_attention from "
+        f"{Path(feature_maps.__file__).parents[2]})"
+    )
+    rates = {}
+    for channel in CHANNELS:
+        wins = 0
+        for seed in range(DISPLAYS_PER_CHANNEL):
+            display = render(seeded_spec(channel, seed))
+            wins += display.winner(MAPS[channel](display.image)) == display.odd
+        rates[channel] = wins / DISPLAYS_PER_CHANNEL
+        print(f"  {channel:12s} odd element wins {wins}/{DISPLAYS_PER_CHANNEL} ({rates[channel]:.1%})")
+    wins = total = 0
+    for half_length in (10, 12):
+        for size in (256, 512):
+            for pitch in (32, 40, 48):
+                spec = DisplaySpec(
+                    "orientation", size, size, half_length, pitch, (pitch // 2,) * 2, 255, 0, 11
+                )
+                for odd in range(len(spec.centres())):
+                    display = render(replace(spec, odd_index=odd))
+                    wins += display.winner(feature_maps.orientation_map(display.image)) == display.odd
+                    total += 1
+    print(
+        f"  horizontal bars on white, one vertical (256/512 px, pitch 32-48): odd bar wins {wins}/{total} "
+        f"({wins / total:.1%})"
+    )
+    assert min(rates.values()) >= 0.95 and wins >= 0.95 * total
+
+
+def study_views(objects: dict, every: int = 8, per_object: int = 2) -> list[np.ndarray]:
+    """Return rendered exploration-like views of every ``every``-th study object."""
+    views = []
+    with Renderer() as renderer:
+        for obj in list(objects.values())[::every]:
+            radius = float(np.linalg.norm(obj.mesh.vertices, axis=1).max())
+            for seed, pose in enumerate(exploration_poses(4, (20.0,), 2.5 * radius)[:per_object]):
+                views.append(renderer.render(obj, pose, seed).color_rgb)
+    return views
+
+
+def test_worst_mirror_correlation_per_map() -> None:
+    objects = load_object_set("study63")
+    images = {
+        "rendered study63 views": study_views(objects),
+        "random scenes": [random_scene(96 + 7 * k, 320 - 5 * k, k) for k in range(SCENES)],
+    }
+    print("\nworst mirror correlation (map of the flipped image against the flipped map, both flips)")
+    worst = {}
+    for kind, pictures in images.items():
+        for name, mapper in MAPS.items():
+            worst[name, kind] = min(
+                mirror_correlation(mapper, image, axis) for image in pictures for axis in (0, 1)
+            )
+        print(f"  {kind} ({len(pictures)}): " + ", ".join(f"{name} {worst[name, kind]:.3f}" for name in MAPS))
+    assert min(worst.values()) >= 0.99
+
+
+def test_combined_map_peaks_on_the_object() -> None:
+    objects = load_object_set("study63")
+    config = PlannerConfig()
+    views, off = 0, []
+    start = time.perf_counter()
+    with Renderer() as renderer:
+        for index, (object_id, obj) in enumerate(objects.items()):
+
+            def capture(pose: np.ndarray, seed: int, obj=obj) -> Capture:
+                shot = renderer.render(obj, pose, seed)
+                return Capture(shot.color_rgb, shot.depth_m, renderer.intrinsics.matrix, shot.camera_pose)
+
+            for number, view in enumerate(
+                AttentionPlanner(config).plan("attention", obj.mesh, 4, 6, index, capture).views
+            ):
+                views += 1
+                if not object_mask(view.capture.depth_m, 0).flat[int(np.argmax(view.saliency))]:
+                    off.append(f"{object_id}/{number}")
+    print(
+        f"\ncombined map of {views} exploration views of {len(objects)} study63 objects: peak on object in "
+        f"{views - len(off)} ({(views - len(off)) / views:.1%}); off: {', '.join(off) or 'none'} "
+        f"({time.perf_counter() - start:.0f} s)"
+    )
+    assert len(off) <= 0.02 * views
