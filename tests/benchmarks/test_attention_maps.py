@@ -30,6 +30,7 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "tests" / "vamat_attention"))
 from attention_displays import (  # noqa: E402
     CHANNELS,
+    Display,
     DisplaySpec,
     mirror_correlation,
     random_scene,
@@ -56,12 +57,15 @@ def test_popout_rates_per_channel() -> None:
         f"\npop-out over {DISPLAYS_PER_CHANNEL} seeded displays per channel (vamat_attention from "
         f"{Path(feature_maps.__file__).parents[2]})"
     )
-    rates = {}
+    rates, shown = {}, []
     for channel in CHANNELS:
         wins = 0
         for seed in range(DISPLAYS_PER_CHANNEL):
             display = render(seeded_spec(channel, seed))
-            wins += display.winner(MAPS[channel](display.image)) == display.odd
+            feature_map = MAPS[channel](display.image)
+            wins += display.winner(feature_map) == display.odd
+            if seed == 0:
+                shown.append((channel, display, feature_map))
         rates[channel] = wins / DISPLAYS_PER_CHANNEL
         print(f"  {channel:12s} odd element wins {wins}/{DISPLAYS_PER_CHANNEL} ({rates[channel]:.1%})")
     wins = total = 0
@@ -79,7 +83,33 @@ def test_popout_rates_per_channel() -> None:
         f"  horizontal bars on white, one vertical (256/512 px, pitch 32-48): odd bar wins {wins}/{total} "
         f"({wins / total:.1%})"
     )
+    print(f"  figure: {save_popout_figure(shown)}")
     assert min(rates.values()) >= 0.95 and wins >= 0.95 * total
+
+
+def save_popout_figure(shown: list[tuple[str, Display, np.ndarray]]) -> Path:
+    """Draw each channel's first display over its map, the map's maximum circled; return the PNG's path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(2, len(shown), figsize=(2.6 * len(shown), 5.4))
+    for column, (channel, display, feature_map) in enumerate(shown):
+        peak = np.unravel_index(int(np.argmax(feature_map)), feature_map.shape)
+        axes[0, column].imshow(display.image)
+        axes[0, column].set_title(channel)
+        axes[1, column].imshow(feature_map, cmap="magma")
+        for row in (0, 1):
+            axes[row, column].plot(peak[1], peak[0], "o", mfc="none", mec="cyan", ms=14, mew=2)
+            axes[row, column].set_axis_off()
+    figure.suptitle("odd-one-out displays (top) and their conspicuity maps (bottom), the maximum circled")
+    figure.tight_layout()
+    path = REPO / "runs" / "benchmarks" / "attention_popout.png"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=80)
+    plt.close(figure)
+    return path
 
 
 def study_views(objects: dict, every: int = 8, per_object: int = 2) -> list[np.ndarray]:

@@ -18,7 +18,9 @@ pixels smears texture into streaks. What let the frame win before was N(.) stret
 coarsest pair, whose surround is 2x2 pixels, to full range: ``across_scale_sum`` weights the pairs
 of a feature by their strength instead. The one remaining way the frame can win is the mirrored
 twin of an object a coarse pixel from the frame, which the coarsest oriented filters see as a bar
-across it (1 of 378 study63 exploration views). The pyramid is registered on pixel centres, so
+across it (1 of 378 study63 exploration views). Window statistics (contrast, entropy) have a
+plateau the size of their window around a feature; near the frame its maximum may lie on the
+frame, still within the window of the feature. The pyramid is registered on pixel centres, so
 every map is mirror-true.
 """
 
