@@ -8,7 +8,7 @@ import pytest
 
 from vamat_attention.core import feature_maps
 from vamat_attention.core.feature_maps import DKL_LMS0, DKL_RGB_TO_LMS, FeatureConfig, rgb_to_dkl
-from vamat_attention.core.pyramid import PyramidSpec, gaussian_pyramid, normalise
+from vamat_attention.core.pyramid import PyramidSpec, across_scale_sum, gaussian_pyramid, normalise, resize_to
 from vamat_attention.core.saliency import FEATURE_NAMES, combine, conspicuity_maps
 from vamat_attention.core.symmetry import symmetry_map
 
@@ -120,3 +120,26 @@ def test_pyramid_spec_follows_the_seed_reading() -> None:
     assert list(spec.pairs()) == [(2, 5), (3, 6), (4, 7)] and spec.levels == 8
     assert len(gaussian_pyramid(np.zeros((256, 256)), spec.levels)) == 8
     assert len(list(PyramidSpec(deltas=(3, 4)).pairs())) == 6
+
+
+@pytest.mark.parametrize("shape", [(256, 256), (243, 317)])
+def test_every_pyramid_level_is_registered_on_pixel_centres(shape) -> None:
+    """A blob keeps its centroid at every level, upsampled back (cv2.pyrDown drifts 3.5 px by level 3)."""
+    rows, cols = np.mgrid[: shape[0], : shape[1]]
+    centre = (101.0, 57.0)
+    blob = np.exp(-((rows - centre[0]) ** 2 + (cols - centre[1]) ** 2) / (2 * 12.0**2)).astype(np.float32)
+    for level, image in enumerate(gaussian_pyramid(blob, 6)):
+        upsampled = resize_to(image, shape)
+        weight = upsampled / upsampled.sum()
+        centroid = ((weight * rows).sum(), (weight * cols).sum())
+        assert np.allclose(centroid, centre, atol=0.5), f"level {level}: centroid {centroid}"
+
+
+def test_the_pairs_of_a_feature_keep_their_relative_strength() -> None:
+    strong, weak = np.zeros((32, 32), np.float32), np.zeros((32, 32), np.float32)
+    strong[8, 8] = 2.0
+    weak[24, 24] = 0.5
+    total = across_scale_sum([strong, weak], (32, 32))
+    assert total[8, 8] == pytest.approx(1.0) and total[24, 24] == pytest.approx(0.25)
+    rounding = np.random.default_rng(5).normal(0.0, 1e-7, (32, 32)).astype(np.float32)
+    assert not across_scale_sum([rounding, rounding], (32, 32)).any()  # noise, not a feature

@@ -43,9 +43,11 @@ MAPS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
 #: Bilinear resampling at odd sizes and float32 sums leave this much of a mirrored map unequal.
 MIRROR_CORRELATION = 0.995
 CASES = 30
+#: The same cases on every machine and every run: a fixed seed and no database of past failures.
 PROPERTY = settings(
     max_examples=CASES,
     derandomize=True,
+    database=None,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
@@ -71,6 +73,32 @@ def test_every_map_of_a_mirrored_scene_is_the_mirrored_map(name: str) -> None:
 
     mirror_true()
     print(f"{name}: mirror-true in {len(tried)} scenes, worst r = {min(tried):.4f}")
+
+
+@pytest.fixture(scope="module")
+def study_objects() -> dict[str, SceneObject]:
+    return load_object_set("study63")
+
+
+def test_every_map_of_a_mirrored_study_view_is_the_mirrored_map(study_objects) -> None:
+    config = PlannerConfig()
+    worst = dict.fromkeys(MAPS, 1.0)
+    views = 0
+    with Renderer() as renderer:
+        for obj in list(study_objects.values())[::12]:
+            capture = renderer_capture(renderer, obj)
+            for pose, seed in AttentionPlanner(config).exploration_requests(obj.mesh, 0)[::3]:
+                image = capture(pose, seed).rgb
+                views += 1
+                for name, mapper in MAPS.items():
+                    worst[name] = min(
+                        worst[name], *(mirror_correlation(mapper, image, axis) for axis in (0, 1))
+                    )
+    print(
+        f"{views} rendered study63 views, both flips: worst r "
+        + ", ".join(f"{k} {v:.4f}" for k, v in worst.items())
+    )
+    assert min(worst.values()) >= MIRROR_CORRELATION
 
 
 @st.composite
@@ -125,11 +153,6 @@ def test_an_odd_bar_among_horizontal_bars_on_white_wins_almost_wherever_it_is() 
                     ), f"an odd bar inside the grid lost: {lost[-1]}"
     print(f"odd vertical bar won in {wins} of {wins + len(lost)} displays; lost on the grid's edge: {lost}")
     assert wins >= 0.97 * (wins + len(lost))
-
-
-@pytest.fixture(scope="module")
-def study_objects() -> dict[str, SceneObject]:
-    return load_object_set("study63")
 
 
 def test_the_combined_map_of_rendered_study_views_peaks_on_the_object(study_objects) -> None:
