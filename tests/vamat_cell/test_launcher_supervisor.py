@@ -1,10 +1,16 @@
-"""The process supervisor with plain shell processes (no ROS): output, exits, respawns, escalation."""
+"""The process supervisor with plain shell processes (no ROS): output, exits, respawns, escalation,
+no node outliving a killed launcher."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import fcntl
 import io
 import os
+import signal
+import subprocess
+import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -108,3 +114,73 @@ def test_stop_escalates_to_sigkill_and_leaves_no_process(supervisor: ProcessSupe
     assert codes["stubborn"] == -9 and codes["polite"] is not None
     assert not polite.alive() and not stubborn.alive()
     assert not any(group_members(pid) for pid in groups.values()), "a child outlived the stop"
+
+
+#: A launcher in miniature: claims a domain, starts two nodes with the lock, prints their pids, waits.
+MINI_LAUNCHER = """
+import io, os, sys, time
+from pathlib import Path
+from vamat_cell.core.cell_plan import NodeLaunch
+from vamat_cell.core.domain import claim_domain
+from vamat_cell.core.process_supervisor import ConsoleSink, ProcessSupervisor
+def node(name, script):
+    return NodeLaunch(name=name, command=("sh", "-c", script), namespace="/", services=(), topics=(),
+                      external=False, respawn=False, max_respawns=0, respawn_delay_s=0.0,
+                      exit_stops_cell=False)
+claim = claim_domain(77, Path(sys.argv[1]))
+supervisor = ProcessSupervisor(dict(os.environ), Path(sys.argv[1]) / "logs", ConsoleSink(io.StringIO()),
+                               inherited_fds=(claim.fileno(),))
+polite = supervisor.start(node("polite", "exec sleep 60"))
+stubborn = supervisor.start(node("stubborn", "trap '' TERM; sleep 60 & wait; sleep 60"))
+print(polite.pid, stubborn.pid, flush=True)
+time.sleep(60)
+"""
+
+
+def lock_is_free(path: Path) -> bool:
+    with path.open("w") as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return False
+        return True
+
+
+def test_nodes_die_with_a_killed_launcher_and_hold_the_domain_until_the_last_has(tmp_path: Path) -> None:
+    launcher = subprocess.Popen([sys.executable, "-c", MINI_LAUNCHER, str(tmp_path)], stdout=subprocess.PIPE,
+                                text=True)
+    try:
+        polite, stubborn = (int(pid) for pid in launcher.stdout.readline().split())
+        time.sleep(0.3)  # both are past the parent-death request
+        assert not lock_is_free(tmp_path / "77.lock")
+        launcher.kill()
+        launcher.wait(5)
+        deadline = time.monotonic() + 5
+        while group_members(polite) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert not group_members(polite), "a node outlived its killed launcher"
+        assert group_members(stubborn), "the node that ignores SIGTERM is still up"
+        assert not lock_is_free(tmp_path / "77.lock"), "the domain was released while a node still runs"
+    finally:
+        for pid in (polite, stubborn):
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(pid, signal.SIGKILL)
+    deadline = time.monotonic() + 5
+    while group_members(stubborn) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert lock_is_free(tmp_path / "77.lock"), "the domain stayed claimed after the cell's last process"
+
+
+@pytest.mark.parametrize("up", [False, True])
+def test_a_node_still_starting_is_stopped_at_once_although_it_swallows_sigint(
+        supervisor: ProcessSupervisor, up: bool) -> None:
+    """Like a node whose imports swallow KeyboardInterrupt: only a node that is up gets SIGINT first."""
+    supervisor.start(shell_node("importing", "trap '' INT; sleep 30 & wait; sleep 30"))
+    time.sleep(0.2)
+    if up:
+        supervisor.mark_up(["importing"])
+    started = time.monotonic()
+    codes = supervisor.stop(sigint_timeout_s=2.0, sigterm_timeout_s=2.0)
+    took = time.monotonic() - started
+    assert codes["importing"] == -15
+    assert (took >= 2.0) if up else (took < 1.0), f"stopped in {took:.2f} s"

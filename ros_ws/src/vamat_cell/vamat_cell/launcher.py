@@ -78,8 +78,9 @@ def launch(options: LaunchOptions) -> int:
     plan = prepare(options)
     stop = threading.Event()
     with stop_on_signals(stop), claim_domain(options.domain_id) as claim:
+        held = () if claim.fileno() is None else (claim.fileno(),)
         return run(plan, claim.domain_id, stop, serve=options.serve, echo=options.echo,
-                   watchers=options.watchers)
+                   watchers=options.watchers, held_fds=held)
 
 
 def run(
@@ -89,8 +90,13 @@ def run(
     serve: bool = False,
     echo: str = "all",
     watchers: Sequence[Callable[[str, str], None]] = (),
+    held_fds: tuple[int, ...] = (),
 ) -> int:
-    """Start the plan's nodes in ``domain_id``, wait until they are up, supervise until ``stop``."""
+    """Start the plan's nodes in ``domain_id``, wait until they are up, supervise until ``stop``.
+
+    ``held_fds`` (the domain's lock) stay open in every node, so the domain stays claimed while
+    any of them lives.
+    """
     logs = plan.run_path / "logs"
     logs.mkdir(parents=True)
     handler = logging.FileHandler(logs / "launcher.log")
@@ -101,7 +107,7 @@ def run(
     env = isolated_environment(domain_id, dds_profile=installed_config("fastdds.xml"))
     env.update(ROS_LOG_DIR=str(logs / "ros"), RCUTILS_COLORIZED_OUTPUT="0")
     console = ConsoleSink(sys.stdout, colour=sys.stdout.isatty(), echo=echo, watchers=watchers)
-    supervisor = ProcessSupervisor(env, logs, console)
+    supervisor = ProcessSupervisor(env, logs, console, inherited_fds=held_fds)
     logger.info("run %s in ROS domain %d; logs in %s", plan.run_id, domain_id, logs)
     code: int | None = None
     try:
@@ -157,7 +163,10 @@ def start_and_wait(plan: CellPlan, nodes: list[NodeLaunch], supervisor: ProcessS
     for node in nodes:
         if not node.external:
             supervisor.start(node)
-    return wait_until_up(plan, nodes, supervisor, domain_id, stop)
+    code = wait_until_up(plan, nodes, supervisor, domain_id, stop)
+    if code is None:
+        supervisor.mark_up(node.name for node in nodes)
+    return code
 
 
 def wait_until_up(plan: CellPlan, nodes: list[NodeLaunch], supervisor: ProcessSupervisor, domain_id: int,

@@ -1,8 +1,9 @@
 """Claim a private ROS_DOMAIN_ID, so that concurrent cells and tests never cross-talk.
 
-A domain is claimed by holding an exclusive ``flock`` on ``<lock_dir>/<id>.lock`` for as long
-as the claim object lives; the kernel releases it when the holder dies, so a crashed run never
-leaves a domain blocked.
+A domain is claimed by holding an exclusive ``flock`` on ``<lock_dir>/<id>.lock``. The lock
+belongs to the open file, which the launcher hands to every node it starts (``fileno``): the
+kernel releases it when the last process of the cell has closed it, so a crashed run never
+leaves a domain blocked and no cell claims a domain that processes of an earlier one still use.
 """
 
 from __future__ import annotations
@@ -30,10 +31,14 @@ class DomainClaim:
         self.domain_id = domain_id
         self._handle = handle
 
+    def fileno(self) -> int | None:
+        """Return the lock's file descriptor (None when the domain is used without a claim)."""
+        return None if self._handle is None else self._handle.fileno()
+
     def release(self) -> None:
+        """Close this process's handle; the lock ends when no process of the cell holds it open."""
         if self._handle is not None:
-            fcntl.flock(self._handle, fcntl.LOCK_UN)
-            self._handle.close()
+            self._handle.close()  # not LOCK_UN: that would unlock it for the nodes holding it too
             self._handle = None
 
     def __enter__(self) -> DomainClaim:

@@ -4,7 +4,10 @@ Each node runs in its own session (``start_new_session``), so its process group 
 node and every child it starts; signals go to the whole group and a node counts as stopped
 only when no live process of its group is left (checked in ``/proc``, because an orphaned
 child's zombie may never be reaped in a container whose init does not reap). Stopping
-escalates SIGINT -> SIGTERM -> SIGKILL with timeouts, so no process outlives the cell.
+escalates SIGINT -> SIGTERM -> SIGKILL with timeouts, so no process outlives the cell; and every
+node starts through ``parent_death``, so that the kernel stops it when the launcher itself dies.
+The ``inherited_fds`` (the domain's lock) stay open in every node: the domain stays claimed
+while any process of the cell lives.
 """
 
 from __future__ import annotations
@@ -13,18 +16,21 @@ import contextlib
 import enum
 import logging
 import os
+import shutil
 import signal
 import subprocess
+import sys
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
 from tqdm import tqdm
 
+from vamat_cell.core import parent_death
 from vamat_cell.core.cell_plan import NodeLaunch
 
 logger = logging.getLogger(__name__)
@@ -35,6 +41,8 @@ RESET = "\033[0m"
 #: How long SIGKILL may take before a stop gives up waiting (the kernel is never slower).
 KILL_TIMEOUT_S = 5.0
 POLL_INTERVAL_S = 0.05
+#: The file every node starts through (see ``parent_death``).
+PARENT_DEATH = parent_death.__file__
 
 
 class NodeStartError(RuntimeError):
@@ -153,9 +161,10 @@ class NodeProcess:
     """One node's process group; its output goes to its log file, the console and a tail buffer."""
 
     def __init__(self, launch: NodeLaunch, env: Mapping[str, str], log_path: Path, sink: ConsoleSink,
-                 tail_lines: int = 20) -> None:
+                 tail_lines: int = 20, inherited_fds: tuple[int, ...] = ()) -> None:
         self.launch = launch
         self._env = dict(env)
+        self._inherited_fds = inherited_fds
         self._log_path = log_path
         self._sink = sink
         self._tail: deque[str] = deque(maxlen=tail_lines)
@@ -174,10 +183,15 @@ class NodeProcess:
         self._log_path.parent.mkdir(parents=True, exist_ok=True)
         log_file = self._log_path.open("a", buffering=1, errors="replace")
         log_file.write(f"--- start {self.starts + 1}: {' '.join(self.launch.command)}\n")
+        program = self.launch.command[0]
+        if shutil.which(program, path=self._env.get("PATH")) is None:
+            log_file.close()
+            raise NodeStartError(f"cannot start node '{self.launch.name}': {program} is not an executable")
+        command = [sys.executable, "-I", PARENT_DEATH, str(os.getpid()), *self.launch.command]
         try:
-            self._process = subprocess.Popen(self.launch.command, stdin=subprocess.DEVNULL,
-                                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=self._env,
-                                             start_new_session=True)
+            self._process = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                                             stderr=subprocess.STDOUT, env=self._env, start_new_session=True,
+                                             pass_fds=self._inherited_fds)
         except OSError as error:
             log_file.close()
             raise NodeStartError(f"cannot start node '{self.launch.name}': {error}") from None
@@ -224,23 +238,29 @@ class ProcessSupervisor:
     """Start a cell's nodes, watch them, respawn or report the ones that exit, stop them all."""
 
     def __init__(self, env: Mapping[str, str], log_dir: Path, sink: ConsoleSink, tail_lines: int = 20,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] = time.monotonic, inherited_fds: tuple[int, ...] = ()) -> None:
         self._env = env
+        self._inherited_fds = inherited_fds
         self._log_dir = log_dir
         self._sink = sink
         self._tail_lines = tail_lines
         self._clock = clock
         self._nodes: dict[str, NodeProcess] = {}
         self._running: set[str] = set()
+        self._up: set[str] = set()
         self._respawn_due: dict[str, float] = {}
 
     def start(self, launch: NodeLaunch) -> NodeProcess:
         log_path = self._log_dir / f"{launch.name}.log"
-        node = NodeProcess(launch, self._env, log_path, self._sink, self._tail_lines)
+        node = NodeProcess(launch, self._env, log_path, self._sink, self._tail_lines, self._inherited_fds)
         node.start()
         self._nodes[launch.name] = node
         self._running.add(launch.name)
         return node
+
+    def mark_up(self, names: Iterable[str]) -> None:
+        """Record that these nodes came up (their services and topics exist): they stop on SIGINT."""
+        self._up.update(name for name in names if name in self._running)
 
     def pids(self) -> dict[str, int]:
         """Return the current pid of every started node."""
@@ -255,6 +275,7 @@ class ProcessSupervisor:
             if returncode is None:
                 continue
             self._running.discard(name)
+            self._up.discard(name)
             launch = node.launch
             if launch.exit_stops_cell:
                 action = ExitAction.END_CELL
@@ -276,7 +297,12 @@ class ProcessSupervisor:
         return exits
 
     def stop(self, sigint_timeout_s: float, sigterm_timeout_s: float) -> dict[str, int | None]:
-        """Stop every node: SIGINT, SIGTERM, then SIGKILL to the groups still alive; return exit codes."""
+        """Stop every node: SIGINT, SIGTERM, then SIGKILL to the groups still alive; return exit codes.
+
+        A node that is not up yet gets SIGTERM first: while it imports, a KeyboardInterrupt can be
+        swallowed (trimesh guards its optional imports with ``except BaseException``), whereas
+        SIGTERM ends it at once before ``rclpy.init`` and is a clean shutdown after it.
+        """
         self._respawn_due.clear()
         steps = ((signal.SIGINT, sigint_timeout_s), (signal.SIGTERM, sigterm_timeout_s),
                  (signal.SIGKILL, KILL_TIMEOUT_S))
@@ -286,12 +312,15 @@ class ProcessSupervisor:
                 break
             names = ", ".join(node.launch.name for node in alive)
             if index == 0:
-                logger.info("stopping %s (SIGINT)", names)
+                starting = [node.launch.name for node in alive if node.launch.name not in self._up]
+                logger.info("stopping %s (SIGINT%s)", names,
+                            f"; SIGTERM to {', '.join(starting)}, not up yet" if starting else "")
             else:
                 previous = steps[index - 1][0].name
                 logger.warning("%s still running after %s: sending %s", names, previous, sig.name)
             for node in alive:
-                node.signal(sig)
+                starting = index == 0 and node.launch.name not in self._up
+                node.signal(signal.SIGTERM if starting else sig)
             deadline = self._clock() + timeout_s
             while any(node.alive() for node in alive) and self._clock() < deadline:
                 time.sleep(POLL_INTERVAL_S)
