@@ -80,6 +80,7 @@ def get_args_parser() -> argparse.ArgumentParser:
 def main(args: argparse.Namespace) -> int:
     from vamat_cell import launcher, main_job
     from vamat_cell.core.domain import DomainUnavailableError
+    from vamat_cell.world_truth import WorldTruthError
     from vamat_classify import model_store
 
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
@@ -110,7 +111,7 @@ def main(args: argparse.Namespace) -> int:
             models_dir=args.models_dir, retrain=args.retrain, prior=job_prior(args),
         )
         return main_job.run_main_job(job, options).exit_code
-    except launcher.CellConfigError as error:
+    except (launcher.CellConfigError, WorldTruthError) as error:
         print(f"run_cell.py: error: {error}", file=sys.stderr)
         return launcher.EXIT_BAD_INPUT
     except DomainUnavailableError as error:

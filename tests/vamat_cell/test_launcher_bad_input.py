@@ -65,3 +65,14 @@ def test_malformed_yaml_fails_before_anything_starts(tmp_path: Path) -> None:
     assert result.returncode == 2
     assert result.stderr.startswith(f"run_cell.py: error: {config}: malformed YAML at line 3")
     assert result.stderr.count("\n") == 1 and not (tmp_path / "runs").exists()
+
+
+@pytest.mark.parametrize("manifest", ["seed: abc\nobjects: []\n", "objects: [\n", "materials: 3\n"])
+def test_a_bad_object_set_manifest_fails_before_anything_starts(tmp_path: Path, manifest: str) -> None:
+    path = tmp_path / "objects.yaml"
+    path.write_text(manifest)
+    result = run_cell(tmp_path, "--object-set", str(path), "--prior", "none")
+    assert result.returncode == 2, result.stderr
+    assert result.stderr.startswith("run_cell.py: error: cannot read object set"), result.stderr
+    assert result.stderr.count("\n") == 1, result.stderr
+    assert not (tmp_path / "runs").exists(), "a run was started"
