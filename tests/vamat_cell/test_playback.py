@@ -23,6 +23,7 @@ from vamat_cell.core.playback import (
     PlaybackError,
     PlaybackReader,
     TopicSelection,
+    check_replayable,
 )
 from vamat_msgs.msg import AudioClip, EpisodeEvent, MaterialDecision, MaterialLabel, Sample
 
@@ -201,6 +202,25 @@ def test_a_killed_recording_replays_up_to_its_last_chunk(run_bag: RunBag, tmp_pa
     assert messages, "the complete chunks must replay"
     recorded = [data for topic in sorted(run_bag.written) for data in run_bag.written[topic]]
     assert all(message.data in recorded for message in messages)
+
+
+def test_a_replay_is_checked_before_it_starts(run_bag: RunBag, tmp_path: Path) -> None:
+    replayed = [topic for topic in run_bag.written if TopicSelection().accepts(topic)]
+    assert check_replayable(run_bag.path) == sum(len(run_bag.written[topic]) for topic in replayed)
+    (tmp_path / "empty").mkdir()
+    garbage = tmp_path / "garbage"
+    garbage.mkdir()
+    (garbage / "garbage_0.mcap").write_bytes(np.random.default_rng(1).bytes(5000))
+    cut = tmp_path / "cut"
+    cut.mkdir()
+    mcap = next(run_bag.path.glob("*.mcap"))
+    (cut / "cut_0.mcap").write_bytes(mcap.read_bytes()[:200])
+    refusals = {tmp_path / "empty": "holds no .mcap file", garbage: "damaged bag|not a bag|MCAP",
+                cut: "no topic matching|no message"}
+    for folder, reason in refusals.items():
+        with pytest.raises(PlaybackError, match=reason) as refused:
+            check_replayable(folder)
+        assert "\n" not in str(refused.value)
 
 
 def test_a_bag_without_wanted_topics_is_refused(run_bag: RunBag) -> None:

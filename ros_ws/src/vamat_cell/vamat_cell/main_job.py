@@ -26,6 +26,7 @@ from pathlib import Path
 from vamat_cell import launcher
 from vamat_cell.collection import collect, episode_settings
 from vamat_cell.core.episode_progress import EpisodeProgress
+from vamat_cell.core.playback import PlaybackError, check_replayable
 from vamat_cell.core.run_report import EpisodeResult, episode_results, format_table
 from vamat_cell.world_truth import object_materials
 from vamat_classify.model_store import (
@@ -196,6 +197,11 @@ def replay(options: launcher.LaunchOptions, replayed_bag: Path, models: Path | N
 
     if not replayed_bag.exists():
         raise launcher.CellConfigError(f"--replay {replayed_bag}: no such bag")
+    try:
+        count = check_replayable(replayed_bag)
+    except PlaybackError as error:
+        raise launcher.CellConfigError(f"--replay {replayed_bag}: {error}") from None
+    logger.info("replaying %d messages of %s", count, replayed_bag)
     settings = (f"bag_player.bag={replayed_bag.absolute()}", *(model_settings(models) if models else ()))
     options = dataclasses.replace(options, settings=(*settings, *options.settings))
     plan = launcher.prepare(options)  # fixes the run id, so that the replay's own bag is known

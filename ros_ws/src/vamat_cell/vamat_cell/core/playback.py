@@ -14,11 +14,14 @@ from __future__ import annotations
 
 import logging
 import re
+import struct
+import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
+from mcap.exceptions import McapError
 from mcap.records import Channel
 
 from vamat_common.bag_reader import BagReader, BagReadError
@@ -143,6 +146,29 @@ class PlaybackReader(BagReader):
                 decoded = self.decode(schema, channel, record.data)
                 event = (decoded.episode_id, int(decoded.event))
             yield PlaybackMessage(channel.topic, bytes(record.data), record.log_time, event)
+
+
+#: What a damaged MCAP file raises while it is read, besides the reader's own errors.
+DAMAGED_FILE_ERRORS = (McapError, EOFError, struct.error, ValueError, zlib.error)
+
+
+def check_replayable(path: Path, selection: TopicSelection | None = None) -> int:
+    """Read every message a replay of ``path`` would publish, once; return how many there are.
+
+    Raise PlaybackError, one line, for a bag that cannot be replayed (none there, no replayed
+    topic, damaged records, nothing to replay), so that a replay is refused before its cell starts.
+    """
+    try:
+        with PlaybackReader(path, selection) as reader:
+            count = sum(1 for _ in reader.playback_messages())
+    except (BagReadError, PlaybackError) as error:
+        raise PlaybackError(str(error).splitlines()[0]) from None
+    except DAMAGED_FILE_ERRORS as error:
+        detail = f"{type(error).__name__}: {error}".splitlines()[0]
+        raise PlaybackError(f"{path}: damaged bag ({detail})") from None
+    if count == 0:
+        raise PlaybackError(f"{path}: no message to replay")
+    return count
 
 
 class Pacer:
