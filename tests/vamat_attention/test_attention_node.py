@@ -47,8 +47,9 @@ def test_attention_node_plans_through_the_camera(start_node, ros_client) -> None
     random_plan = ros_client.call(PlanSampling, "attention/plan", request("random"), timeout_s=30)
     assert random_plan.success and len(random_plan.viewpoints.poses) == 4
 
-    for bad, reason in [(request("saliency"), "unknown strategy"), (request(n_views=0), "> 0"),
-                        (request("random", n_points=0), "> 0")]:
+    for bad, reason in [(request("saliency"), "unknown strategy"), (request(n_views=0), "must be in [1, "),
+                        (request("random", n_points=0), "must be in [1, "),
+                        (request("random", n_points=10**6), "[1, 1000]")]:
         refused = ros_client.call(PlanSampling, "attention/plan", bad, timeout_s=30)
         assert not refused.success and reason in refused.message
     assert attention.alive()

@@ -74,8 +74,10 @@ def test_random_plan_is_repeatable_and_seed_dependent(scene) -> None:
 
 @pytest.mark.parametrize(("strategy", "n_views", "n_points", "reason"), [
     ("saliency", 4, 4, "unknown strategy"),
-    ("attention", 0, 4, "must be > 0"),
-    ("random", 4, 0, "must be > 0"),
+    ("attention", 0, 4, r"n_views must be in \[1, 64\]"),
+    ("random", 4, 0, r"n_points in \[1, 1000\]"),
+    ("random", 4, 2**32 - 1, r"got 4, 4294967295"),
+    ("random", 65, 4, r"n_views must be in \[1, 64\]"),
 ])
 def test_bad_requests_are_refused(scene, strategy: str, n_views: int, n_points: int, reason: str) -> None:
     obj, capture = scene

@@ -86,6 +86,13 @@ def test_invalid_poses_are_refused_with_a_reason(pose: np.ndarray, reason: str) 
         validate_camera_pose(pose, bounding_radius_m=0.05)
 
 
+@pytest.mark.parametrize("distance_m", [9.96, 100.0, 1e9])
+def test_a_camera_beyond_the_far_plane_is_refused(distance_m: float) -> None:
+    with pytest.raises(CameraPoseError, match="beyond the far clipping plane at 10 m"):
+        validate_camera_pose(look_at(np.array([distance_m, 0.0, 0.0])), bounding_radius_m=0.05, far_m=10.0)
+    validate_camera_pose(look_at(np.array([9.9, 0.0, 0.0])), bounding_radius_m=0.05, far_m=10.0)
+
+
 def test_pose_from_position_quaternion_refuses_bad_values() -> None:
     pose = pose_from_position_quaternion(np.array([0.1, 0.2, 0.3]), np.array([0.0, 0.0, 0.0, 1.0]))
     np.testing.assert_allclose(pose, np.eye(4) + np.pad(np.array([[0.1], [0.2], [0.3]]), ((0, 1), (3, 0))))

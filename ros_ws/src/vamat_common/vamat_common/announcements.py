@@ -14,6 +14,7 @@ import numpy as np
 import trimesh
 
 from vamat_common.conversions import ConversionError
+from vamat_common.text import shown
 
 #: CDR encapsulation identifiers (the first two bytes of serialized data) -> struct byte order.
 CDR_BYTE_ORDER = {b"\x00\x00": ">", b"\x00\x01": "<"}
@@ -116,4 +117,4 @@ def wrong_object(requested_id: str, current_id: str | None) -> str | None:
     """
     if not requested_id or requested_id == current_id:
         return None
-    return f"object '{requested_id}' is not loaded here yet (current: {current_id or 'none'})"
+    return f"object {shown(requested_id)} is not loaded here yet (current: {current_id or 'none'})"

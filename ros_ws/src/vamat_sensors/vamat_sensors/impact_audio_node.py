@@ -35,6 +35,7 @@ PARAMETERS: dict[str, tuple[object, str]] = {
     "duration_s": (2.0, "clip length, s (ObjectFolder 2.0 renders 2 s)"),
     "sample_rate_hz": (44100, "microphone sample rate, Hz"),
     "snr_db": (40.0, "clip RMS over microphone-noise RMS, dB"),
+    "min_force_n": (0.01, "smallest peak force a strike may ask for, N (a hundredth of a fingertip tap)"),
     "max_force_n": (100.0, "largest peak force a strike may ask for, N"),
     "surface_tolerance_m": (0.001, "how far a struck point may lie from the surface, m"),
     "cache_dir": ("", "where modes are cached; empty: $VAMAT_CACHE_DIR/modal or ~/.cache/vamat/modal"),
@@ -52,7 +53,8 @@ class ImpactAudioNodeConfig:
     max_dofs: int  # DOF budget per object (0: none)
     n_modes: int  # elastic modes per object
     strike: StrikeConfig  # how clips are rendered
-    max_force_n: float  # forces in (0, max_force_n] are accepted
+    min_force_n: float  # forces in [min_force_n, max_force_n] are accepted
+    max_force_n: float  # the largest accepted peak force
     surface_tolerance_m: float  # largest accepted distance of a struck point from the surface
     cache_dir: Path | None  # modal cache directory, None for the default
     analysis_wait_s: float  # bound on a strike's wait for the modes
@@ -63,8 +65,10 @@ class ImpactAudioNodeConfig:
             raise ValueError("object_set and frame_id must not be empty")
         if self.resolution < 2 or self.n_modes < 1 or self.max_dofs < 0:
             raise ValueError("resolution must be >= 2, n_modes >= 1 and max_dofs >= 0")
-        if not (self.max_force_n > 0 and self.surface_tolerance_m > 0 and self.analysis_wait_s >= 0):
-            raise ValueError("max_force_n and surface_tolerance_m must be positive, analysis_wait_s >= 0")
+        if not (0 < self.min_force_n < self.max_force_n and self.surface_tolerance_m > 0
+                and self.analysis_wait_s >= 0):
+            raise ValueError(
+                "need 0 < min_force_n < max_force_n, surface_tolerance_m > 0, analysis_wait_s >= 0")
         self.strike.validate()
 
 
@@ -79,7 +83,8 @@ class ImpactAudioNode(SimulatedSensorNode):
             n_modes=value["n_modes"],
             strike=StrikeConfig(sample_rate_hz=value["sample_rate_hz"], duration_s=value["duration_s"],
                                 snr_db=value["snr_db"]),
-            max_force_n=value["max_force_n"], surface_tolerance_m=value["surface_tolerance_m"],
+            min_force_n=value["min_force_n"], max_force_n=value["max_force_n"],
+            surface_tolerance_m=value["surface_tolerance_m"],
             cache_dir=Path(value["cache_dir"]).expanduser() if value["cache_dir"] else None,
             analysis_wait_s=value["analysis_wait_s"], frame_id=value["frame_id"])
         self._cache = ModalCache(self.config.cache_dir)
@@ -122,7 +127,7 @@ class ImpactAudioNode(SimulatedSensorNode):
         try:
             probe = validate_probe(scene_object.mesh, conversions.point_to_array(request.point),
                                    conversions.point_to_array(request.direction), float(request.force_n),
-                                   max_force_n=self.config.max_force_n,
+                                   min_force_n=self.config.min_force_n, max_force_n=self.config.max_force_n,
                                    tolerance_m=self.config.surface_tolerance_m)
         except ProbeError as error:
             return self.refuse(response, f"invalid strike: {error}")

@@ -20,6 +20,7 @@ from std_msgs.msg import Header
 from vamat_common import conversions
 from vamat_common.nodes import declare_parameters, spin_node
 from vamat_common.qos import LATCHED
+from vamat_common.text import shown
 from vamat_msgs.msg import MaterialLabel, ObjectInfo
 from vamat_msgs.srv import ListObjects, LoadObject
 from vamat_sensors import scene_conversions
@@ -97,7 +98,7 @@ class SceneNode(Node):
         """Publish an object and its label; return why not if the id is unknown."""
         scene_object = self._objects.get(object_id)
         if scene_object is None:
-            return (f"unknown object id {object_id!r}: object set '{self.config.object_set}' has "
+            return (f"unknown object id {shown(object_id)}: object set '{self.config.object_set}' has "
                     f"{len(self._objects)} objects (see scene/list_objects)")
         header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self.config.frame_id)
         if object_id not in self._mesh_msgs:

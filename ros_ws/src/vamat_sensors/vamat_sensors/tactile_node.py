@@ -31,6 +31,7 @@ PARAMETERS: dict[str, tuple[object, str]] = {
     "gel_height_m": (0.030, "gel extent along the image's y axis, m"),
     "gel_stiffness_pa": (3.0e5, "Young's modulus of the elastomer, Pa"),
     "gel_thickness_m": (0.002, "elastomer thickness, m (with the modulus: the gel's spring rate)"),
+    "min_force_n": (0.01, "smallest force a probe may ask for, N (the default gel then presses 0.1 um)"),
     "max_force_n": (100.0, "largest force a probe may ask for, N (TACTO's range: 0-100 N)"),
     "max_press_depth_m": (0.005, "deepest press the gel allows, m (TACTO's 5 mm); then it bottoms out"),
     "noise_std": (7.0, "Gaussian pixel noise, levels of 255 (TACTO's DIGIT)"),
@@ -45,15 +46,16 @@ class TactileNodeConfig:
 
     object_set: str  # name or manifest path, passed to load_object_set
     sensor: TactileConfig  # gel, optics and noise of every probe
-    max_force_n: float  # forces in (0, max_force_n] are accepted
+    min_force_n: float  # forces in [min_force_n, max_force_n] are accepted
+    max_force_n: float  # the largest accepted force
     surface_tolerance_m: float  # largest accepted distance of a probed point from the surface
     frame_id: str  # frame id of the published images
 
     def __post_init__(self) -> None:
         if not (self.object_set and self.frame_id):
             raise ValueError("object_set and frame_id must not be empty")
-        if not (self.max_force_n > 0 and self.surface_tolerance_m > 0):
-            raise ValueError("max_force_n and surface_tolerance_m must be positive")
+        if not (0 < self.min_force_n < self.max_force_n and self.surface_tolerance_m > 0):
+            raise ValueError("need 0 < min_force_n < max_force_n and surface_tolerance_m > 0")
         self.sensor.validate()
 
 
@@ -70,7 +72,8 @@ class TactileNode(SimulatedSensorNode):
         self.config = TactileNodeConfig(
             object_set=value["object_set"],
             sensor=TactileConfig(gel=gel, shading=ShadingConfig(noise_std=value["noise_std"])),
-            max_force_n=value["max_force_n"], surface_tolerance_m=value["surface_tolerance_m"],
+            min_force_n=value["min_force_n"], max_force_n=value["max_force_n"],
+            surface_tolerance_m=value["surface_tolerance_m"],
             frame_id=value["frame_id"])
         self._sensor = TactileSensor(self.config.sensor)
         self._image_pub = self.create_publisher(Image, "tactile/image_raw", 10)
@@ -86,7 +89,7 @@ class TactileNode(SimulatedSensorNode):
         try:
             probe = validate_probe(current.mesh, conversions.point_to_array(request.point),
                                    conversions.point_to_array(request.direction), float(request.force_n),
-                                   max_force_n=self.config.max_force_n,
+                                   min_force_n=self.config.min_force_n, max_force_n=self.config.max_force_n,
                                    tolerance_m=self.config.surface_tolerance_m)
         except ProbeError as error:
             return self.refuse(response, f"invalid probe: {error}")

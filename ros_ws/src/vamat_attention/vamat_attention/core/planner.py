@@ -29,6 +29,7 @@ from vamat_attention.core.view_geometry import exploration_poses
 from vamat_attention.core.viewpoints import search_viewpoints
 from vamat_attention.core.weights import WEIGHT_METHODS, feature_weights
 from vamat_common.parameters import described
+from vamat_common.text import shown
 
 LOGGER = logging.getLogger(__name__)
 STRATEGIES = ("attention", "random")
@@ -80,6 +81,8 @@ class PlannerConfig:
     curvature_source: str = described(
         "mesh", "curvature map from the object mesh (Lee et al.) or from the depth image")
     ssim_iterations: int = described(3, "refinements of the SSIM reference map")
+    max_views: int = described(64, "most viewpoints a plan may ask for (Algorithm 1 keeps 4 or 5)")
+    max_points: int = described(1000, "most interest points a plan may ask for")
     saliency: SaliencyConfig = field(default_factory=SaliencyConfig)
     mesh: MeshSaliencyConfig = field(default_factory=MeshSaliencyConfig)
 
@@ -90,8 +93,11 @@ class PlannerConfig:
             raise ValueError("exploration elevations must lie in [-90, 90] degrees")
         if self.view_distance_factor <= 1.0:
             raise ValueError("view_distance_factor must exceed 1 (cameras outside the object)")
-        if self.nms_window_px < 1 or self.points_per_view < 1 or self.ssim_iterations < 1:
-            raise ValueError("nms_window_px, points_per_view and ssim_iterations must be >= 1")
+        counts = {"nms_window_px": self.nms_window_px, "points_per_view": self.points_per_view,
+                  "ssim_iterations": self.ssim_iterations, "max_views": self.max_views,
+                  "max_points": self.max_points}
+        if min(counts.values()) < 1:
+            raise ValueError(f"{', '.join(counts)} must be >= 1")
         if not 0 <= self.min_saliency_fraction < 1 or self.mask_erosion_px < 0 or self.merge_distance_m < 0:
             raise ValueError("min_saliency_fraction in [0, 1), mask_erosion_px >= 0, merge_distance_m >= 0")
         if self.projection not in PROJECTIONS:
@@ -175,9 +181,10 @@ class AttentionPlanner:
     def check_request(self, strategy: str, mesh: trimesh.Trimesh | None, n_views: int, n_points: int) -> None:
         """Raise PlanningError unless a plan of ``strategy`` can be made on ``mesh``."""
         if strategy not in STRATEGIES:
-            raise PlanningError(f"unknown strategy {strategy!r}; known: {', '.join(STRATEGIES)}")
-        if n_views < 1 or n_points < 1:
-            raise PlanningError(f"n_views and n_points must be > 0 (got {n_views}, {n_points})")
+            raise PlanningError(f"unknown strategy {shown(strategy)}; known: {', '.join(STRATEGIES)}")
+        if not (1 <= n_views <= self.config.max_views and 1 <= n_points <= self.config.max_points):
+            raise PlanningError(f"n_views must be in [1, {self.config.max_views}] and n_points in "
+                                f"[1, {self.config.max_points}] (got {n_views}, {n_points})")
         if mesh is None or len(mesh.faces) == 0:
             raise PlanningError("no object mesh to plan on")
 

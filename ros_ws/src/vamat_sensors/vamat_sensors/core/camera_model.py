@@ -82,12 +82,13 @@ def pose_from_position_quaternion(position: np.ndarray, quaternion_xyzw: np.ndar
     return pose
 
 
-def validate_camera_pose(pose: np.ndarray, bounding_radius_m: float) -> None:
+def validate_camera_pose(pose: np.ndarray, bounding_radius_m: float, far_m: float = math.inf) -> None:
     """Refuse a pose that cannot show the object, raising CameraPoseError with the reason.
 
     The object is represented by its bounding sphere (centred on the object frame's origin):
-    the camera must be outside it and its optical axis (+z) must pass through it, otherwise
-    the object is not what the view shows.
+    the camera must be outside it, the sphere must lie within ``far_m`` (the far clipping plane:
+    nothing beyond it is imaged) and the optical axis (+z) must pass through it, otherwise the
+    object is not what the view shows.
     """
     pose = np.asarray(pose, dtype=np.float64)
     if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
@@ -101,6 +102,10 @@ def validate_camera_pose(pose: np.ndarray, bounding_radius_m: float) -> None:
         raise CameraPoseError(
             f"camera is inside the object's bounding sphere ({distance:.3f} m from the centre, "
             f"radius {bounding_radius_m:.3f} m)")
+    if distance + bounding_radius_m > far_m:
+        raise CameraPoseError(
+            f"camera is {distance:.4g} m from the object's centre: the object would lie beyond the far "
+            f"clipping plane at {far_m:g} m")
     axis = rotation[:, 2]
     along = float(offset @ axis)
     miss = float(np.linalg.norm(offset - along * axis))

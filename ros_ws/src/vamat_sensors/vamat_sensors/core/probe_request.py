@@ -32,12 +32,14 @@ class ValidatedProbe:
 
 
 def validate_probe(mesh: trimesh.Trimesh, point_m: np.ndarray, direction: np.ndarray, force_n: float,
-                   max_force_n: float, tolerance_m: float) -> ValidatedProbe:
+                   max_force_n: float, tolerance_m: float, min_force_n: float = 0.0) -> ValidatedProbe:
     """Check a contact request and snap it onto the surface, or raise ProbeError with the reason.
 
-    The point must lie within ``tolerance_m`` of the surface; a zero direction means "along the
-    inward normal"; any other direction must point into the surface (negative dot product with
-    the outward normal) and is normalised.
+    The force must lie in [min_force_n, max_force_n] (and be positive); the point must lie
+    within ``tolerance_m`` of the surface (a point farther than that from the mesh's bounding box
+    is refused before any search); a zero direction means "along the inward normal"; any other
+    direction, of any finite length, must point into the surface (negative dot product with the
+    outward normal) and is normalised.
     """
     point = np.asarray(point_m, dtype=np.float64).reshape(-1)
     approach = np.asarray(direction, dtype=np.float64).reshape(-1)
@@ -45,21 +47,27 @@ def validate_probe(mesh: trimesh.Trimesh, point_m: np.ndarray, direction: np.nda
         raise ProbeError("point and direction must have three components")
     if not (np.all(np.isfinite(point)) and np.all(np.isfinite(approach)) and np.isfinite(force_n)):
         raise ProbeError("point, direction and force must be finite numbers (got NaN or infinity)")
-    if force_n <= 0.0:
-        raise ProbeError(f"force must be positive, got {force_n:g} N")
+    if force_n <= 0.0 or force_n < min_force_n:
+        raise ProbeError(f"force must be positive and at least {min_force_n:g} N, got {force_n:g} N")
     if force_n > max_force_n:
         raise ProbeError(f"force {force_n:g} N exceeds the sensor's range of {max_force_n:g} N")
+    low, high = mesh.bounds
+    outside = float(np.hypot.reduce(np.maximum(np.maximum(low - point, point - high), 0.0)))  # no overflow
+    if outside > tolerance_m:
+        raise ProbeError(f"point is at least {outside * 1e3:.4g} mm from the surface, outside the object's "
+                         f"bounding box (tolerance {tolerance_m * 1e3:.2f} mm)")
     closest, distance, triangle = trimesh.proximity.closest_point(mesh, point[None, :])
     distance_m = float(distance[0])
     if distance_m > tolerance_m:
         raise ProbeError(f"point is {distance_m * 1e3:.2f} mm from the surface "
                          f"(tolerance {tolerance_m * 1e3:.2f} mm)")
     normal = np.asarray(mesh.face_normals[int(triangle[0])], dtype=np.float64)
-    length = float(np.linalg.norm(approach))
-    if length < ZERO_DIRECTION:
+    scale = float(np.abs(approach).max())  # scaled first: the norm of (1e300, 0, 0) overflows
+    if scale < ZERO_DIRECTION:
         approach = -normal
     else:
-        approach = approach / length
+        approach = approach / scale
+        approach = approach / float(np.linalg.norm(approach))
         if float(approach @ normal) >= 0.0:
             raise ProbeError("direction points away from the surface (it must go into the object)")
     return ValidatedProbe(point_m=closest[0], direction=approach, normal=normal, force_n=float(force_n),

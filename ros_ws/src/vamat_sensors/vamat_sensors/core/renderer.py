@@ -221,7 +221,7 @@ class Renderer:
         Raises CameraPoseError for a pose that cannot show the object.
         """
         camera_pose = np.asarray(camera_pose, dtype=np.float64)
-        validate_camera_pose(camera_pose, obj.bounding_radius_m)
+        validate_camera_pose(camera_pose, obj.bounding_radius_m, self.config.far_m)
         self._show(obj)
         light = sample_light_direction(camera_pose, np.random.default_rng(seed))
         appearance = obj.appearance
