@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -21,7 +20,6 @@ import pytest
 
 from vamat_attention.core import feature_maps
 from vamat_attention.core.planner import AttentionPlanner, Capture, PlannerConfig, object_mask
-from vamat_attention.core.symmetry import symmetry_map
 from vamat_attention.core.view_geometry import exploration_poses
 from vamat_sensors.core.object_library import load_object_set
 from vamat_sensors.core.renderer import Renderer
@@ -30,6 +28,7 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "tests" / "vamat_attention"))
 from attention_displays import (  # noqa: E402
     CHANNELS,
+    MAPS,
     Display,
     DisplaySpec,
     mirror_correlation,
@@ -41,15 +40,6 @@ from attention_displays import (  # noqa: E402
 pytestmark = pytest.mark.benchmark
 DISPLAYS_PER_CHANNEL = 200
 SCENES = 30
-MAPS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
-    "intensity": feature_maps.intensity_map,
-    "colour": feature_maps.colour_map,
-    "orientation": feature_maps.orientation_map,
-    "contrast": feature_maps.contrast_map,
-    "entropy": feature_maps.entropy_map,
-    "dkl": feature_maps.dkl_map,
-    "symmetry": symmetry_map,
-}
 
 
 def test_popout_rates_per_channel() -> None:

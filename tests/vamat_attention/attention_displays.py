@@ -15,6 +15,19 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from vamat_attention.core import feature_maps
+from vamat_attention.core.symmetry import symmetry_map
+
+#: The image conspicuity maps (all but curvature, which needs a mesh), keyed by feature name.
+MAPS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
+    "intensity": feature_maps.intensity_map,
+    "colour": feature_maps.colour_map,
+    "orientation": feature_maps.orientation_map,
+    "contrast": feature_maps.contrast_map,
+    "entropy": feature_maps.entropy_map,
+    "dkl": feature_maps.dkl_map,
+    "symmetry": symmetry_map,
+}
 #: The channels a display can test, with the conspicuity map that should pop the odd element out.
 CHANNELS = ("intensity", "colour", "orientation", "contrast", "entropy", "symmetry")
 #: Half-extent range of the elements per channel (px). A bar must be a few Gabor wavelengths long

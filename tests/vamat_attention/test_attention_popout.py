@@ -7,13 +7,13 @@ how many cases it tried. The displays and scenes come from ``attention_displays`
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
 import pytest
 from attention_displays import (
     CHANNELS,
+    MAPS,
     DisplaySpec,
     drawn_spec,
     mirror_correlation,
@@ -26,20 +26,10 @@ from hypothesis import strategies as st
 
 from vamat_attention.core import feature_maps
 from vamat_attention.core.planner import AttentionPlanner, PlannerConfig, object_mask
-from vamat_attention.core.symmetry import symmetry_map
 from vamat_sensors.core.object_library import load_object_set
 from vamat_sensors.core.renderer import Renderer
 from vamat_sensors.core.scene_object import SceneObject
 
-MAPS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
-    "intensity": feature_maps.intensity_map,
-    "colour": feature_maps.colour_map,
-    "orientation": feature_maps.orientation_map,
-    "contrast": feature_maps.contrast_map,
-    "entropy": feature_maps.entropy_map,
-    "dkl": feature_maps.dkl_map,
-    "symmetry": symmetry_map,
-}
 #: Bilinear resampling at odd sizes and float32 sums leave this much of a mirrored map unequal.
 MIRROR_CORRELATION = 0.995
 CASES = 30
