@@ -17,15 +17,20 @@ errors; every node's output is kept in <run_dir>/<run-id>/logs/ (--verbose print
 of your own (--config, --serve, --only) prints every node line, prefixed with the node's name.
 Ctrl-C (or SIGTERM) stops every node: SIGINT, then SIGTERM, then SIGKILL after timeouts.
 Exit codes: 0 stopped or finished cleanly, 1 a node failed or the cell did not come up,
-2 bad input (nothing was started), otherwise the exit code of the node that ends the run.
+2 bad input (nothing was started), 130 Ctrl-C while no cell ran, otherwise the exit code of the node that
+ends the run.
 """
 
 import argparse
 import logging
+import os
+import signal
 import sys
 from pathlib import Path
 
 import bootstrap
+
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports it
 
 
 def get_args_parser() -> argparse.ArgumentParser:
@@ -77,7 +82,14 @@ def get_args_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def leave_at_once(_signum: int, _frame: object) -> None:
+    """Ctrl-C while no cell runs: nothing to stop cleanly, so exit now (a KeyboardInterrupt raised
+    inside an import can be swallowed: trimesh guards its optional imports with ``except BaseException``)."""
+    os._exit(EXIT_INTERRUPTED)
+
+
 def main(args: argparse.Namespace) -> int:
+    signal.signal(signal.SIGINT, leave_at_once)  # each cell replaces it with a clean stop while it runs
     from vamat_cell import launcher, main_job
     from vamat_cell.core.domain import DomainUnavailableError
     from vamat_cell.world_truth import WorldTruthError

@@ -94,6 +94,7 @@ class OrchestratorNode(Node):
             m: self.create_publisher(Sample, f"cell/samples/{m}", CELL_STREAM) for m in MODALITIES
         }
         self._decisions = DecisionBoard()
+        spinning.on_stop(self._decisions.close)  # a signal's shutdown ends the wait for a decision
         self.create_subscription(
             MaterialDecision,
             "fusion/decision",
@@ -219,6 +220,8 @@ class OrchestratorNode(Node):
 
     def wait_for_decision(self, episode_id: str) -> str | None:
         decision = self._decisions.wait(episode_id, self.config.decision_timeout_s)
+        if self._decisions.closed:
+            raise ExternalShutdownException()
         if decision is None:
             self.get_logger().warning(
                 f"no decision for {episode_id} within {self.config.decision_timeout_s} s"
@@ -269,6 +272,12 @@ def main(args: list[str] | None = None) -> int:
         exit_code = node.run()
         node.flush()
     except (KeyboardInterrupt, ExternalShutdownException):
+        exit_code = 130
+    except Exception:
+        # After a shutdown (a signal) a call or a publish of the running episode fails with an
+        # rcl error: that is a stop, not a crash.
+        if rclpy.ok():
+            raise
         exit_code = 130
     finally:
         spinning.stop()

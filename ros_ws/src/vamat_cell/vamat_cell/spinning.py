@@ -7,6 +7,7 @@ executor serves service answers, decisions and parameter calls.
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 
 from rclpy.executors import Executor, ExternalShutdownException, ShutdownException
 from rclpy.node import Node
@@ -26,14 +27,22 @@ class SpinningThread:
         self._progress = threading.Condition()
         self._stopping = threading.Event()  # spin_once returns at once after executor.shutdown()
         self._thread = threading.Thread(target=self._spin, name="executor", daemon=True)
+        self._on_stop: list[Callable[[], None]] = []
+
+    def on_stop(self, callback: Callable[[], None]) -> None:
+        """Call ``callback`` once the executor has stopped (a signal's shutdown included)."""
+        self._on_stop.append(callback)
 
     def start(self, node: Node) -> None:
         self._executor.add_node(node)
         self._thread.start()
 
+    def _running(self) -> bool:
+        return self._executor.context.ok() and not self._stopping.is_set()
+
     def _spin(self) -> None:
         try:
-            while self._executor.context.ok() and not self._stopping.is_set():
+            while self._running():
                 self._executor.spin_once(timeout_sec=0.1)
                 with self._progress:
                     self._progress.notify_all()
@@ -43,11 +52,23 @@ class SpinningThread:
             # A context shut down while the executor built its wait set raises an rcl error.
             if self._executor.context.ok():
                 raise
+        finally:
+            with self._progress:
+                self._progress.notify_all()  # waiters learn that nothing will be answered any more
+            for callback in self._on_stop:
+                callback()
 
     def wait_for(self, future: Future, timeout_s: float) -> bool:
-        """Block this (non-executor) thread until ``future`` is done; False on time-out."""
+        """Block this (non-executor) thread until ``future`` is done; False on time-out.
+
+        Raise ExternalShutdownException as soon as the executor stops (SIGINT, SIGTERM, the
+        launcher's death) rather than waiting out the time-out for an answer that cannot come.
+        """
         with self._progress:
-            return self._progress.wait_for(future.done, timeout_s)
+            done = self._progress.wait_for(lambda: future.done() or not self._running(), timeout_s)
+        if not future.done() and not self._running():
+            raise ExternalShutdownException()
+        return bool(done)
 
     def join(self) -> None:
         """Block until the executor stops (shutdown)."""

@@ -17,18 +17,29 @@ class DecisionBoard:
     def __init__(self) -> None:
         self._decisions: dict[str, Any] = {}
         self._arrived = threading.Condition()
+        self._closed = False
 
     def post(self, episode_id: str, decision: Any) -> None:
         with self._arrived:
             self._decisions[episode_id] = decision
             self._arrived.notify_all()
 
+    def close(self) -> None:
+        """No decision will come any more (the node shuts down): wake every waiter now."""
+        with self._arrived:
+            self._closed = True
+            self._arrived.notify_all()
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
     def wait(self, episode_id: str, timeout_s: float) -> Any | None:
-        """Return the episode's decision once posted, or None after ``timeout_s``."""
+        """Return the episode's decision once posted, or None after ``timeout_s`` or once closed."""
         deadline = time.monotonic() + timeout_s
         with self._arrived:
-            while episode_id not in self._decisions:
+            while episode_id not in self._decisions and not self._closed:
                 remaining = deadline - time.monotonic()
                 if remaining <= 0 or not self._arrived.wait(remaining):
                     return None
-            return self._decisions[episode_id]
+            return self._decisions.get(episode_id)
