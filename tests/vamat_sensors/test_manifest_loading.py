@@ -140,6 +140,9 @@ def test_bad_entries_fail_clearly(tmp_path: Path, fields: dict, message: str) ->
     ("objects: {mesh: x}\n", "must be a list"),
     ("generated: [1]\n", "must be a mapping"),
     ("{unclosed", "cannot read manifest"),
+    ("seed: abc\nobjects: []\n", "'seed' must be a int, got 'abc'"),
+    ("texture_size: 0\nobjects: []\n", "'texture_size' must be positive"),
+    ("texture_size: 1.5\nobjects: []\n", "'texture_size' must be a int"),
 ])
 def test_bad_manifests_fail_clearly(tmp_path: Path, document: str, message: str) -> None:
     path = tmp_path / "bad.yaml"

@@ -245,8 +245,10 @@ def load_manifest(path: Path, resolve_set: Callable[[str], Path], cache: MeshCac
     if not isinstance(document, dict):
         raise ObjectSetError(f"{path}: a manifest is a mapping with 'objects' and/or 'generated'")
     set_name = str(document.get("name", path.stem))
-    seed = int(document.get("seed", 0))
-    texture_size = int(document.get("texture_size", 128))
+    seed = _field(document, "seed", int, str(path), 0)
+    texture_size = _field(document, "texture_size", int, str(path), 128)
+    if texture_size < 1:
+        raise ObjectSetError(f"{path}: 'texture_size' must be positive, got {texture_size}")
     objects: dict[str, SceneObject] = {}
     generated = document.get("generated")
     if isinstance(generated, dict) and "set" in generated:
