@@ -100,6 +100,8 @@ def test_inverted_normals_are_flipped() -> None:
     (lambda d: "missing.obj", "no such mesh file"),
     (lambda d: (d / "junk.obj").write_text("this is not\nan obj file\n") and "junk.obj", "no triangles"),
     (lambda d: (d / "junk.stl").write_bytes(b"\x00\x01garbage" * 10) and "junk.stl", "junk.stl"),
+    (lambda d: (d / "noise.stl").write_bytes(np.random.default_rng(3).bytes(3000)) and "noise.stl",
+     "noise.stl: the file holds no triangles"),  # read as ASCII: its text encoding is detected first
     (lambda d: (d / "model.fbx").write_text("x") and "model.fbx", "unsupported mesh format"),
     (lambda d: (d / "robot.urdf").write_text("<robot><link name='a'/></robot>") and "robot.urdf",
      "no visual or collision mesh"),
