@@ -21,9 +21,11 @@ from vamat_cell.core.playback import (
     EPISODE_TOPICS,
     Pacer,
     PlaybackError,
+    PlaybackMessage,
     PlaybackReader,
     TopicSelection,
     check_replayable,
+    in_episode_order,
 )
 from vamat_msgs.msg import AudioClip, EpisodeEvent, MaterialDecision, MaterialLabel, Sample
 
@@ -80,10 +82,13 @@ def sample(episode: RunEpisode, modality: str, index: int, rng: np.random.Genera
     return msg
 
 
-def write_run_bag(path: Path, episodes: list[RunEpisode], seed: int = 0, with_truth: bool = True) -> RunBag:
+def write_run_bag(path: Path, episodes: list[RunEpisode], seed: int = 0, with_truth: bool = True,
+                  late_touch: bool = False) -> RunBag:
     """Record ``episodes`` as the live cell would: ground truth, events, samples, decisions.
 
-    Without ``with_truth`` it is the bag of a replay, which holds no ground truth.
+    Without ``with_truth`` it is the bag of a replay, which holds no ground truth. With
+    ``late_touch`` each episode's last touch sample is logged after its END, as a recorder's
+    touch subscription can deliver it.
     """
     rng = np.random.default_rng(seed)
     bag = RunBag(path)
@@ -111,13 +116,17 @@ def write_run_bag(path: Path, episodes: list[RunEpisode], seed: int = 0, with_tr
             event = EpisodeEvent(episode_id=episode.episode_id, object_id=episode.object_id,
                                  strategy=episode.strategy, event=EpisodeEvent.START)
             write("/cell/episode", event)
-            for index in range(episode.n_samples):
-                for modality in (Sample.MODALITY_VISION, Sample.MODALITY_TOUCH, Sample.MODALITY_AUDIO):
-                    write(f"/cell/samples/{modality}", sample(episode, modality, index, rng))
+            samples = [(modality, index) for index in range(episode.n_samples)
+                       for modality in (Sample.MODALITY_VISION, Sample.MODALITY_TOUCH, Sample.MODALITY_AUDIO)]
+            late = [("touch", episode.n_samples - 1)] if late_touch else []
+            for modality, index in [item for item in samples if item not in late]:
+                write(f"/cell/samples/{modality}", sample(episode, modality, index, rng))
             event.header.stamp = stamp(time_ns)
             event.event = EpisodeEvent.ABORT if episode.aborted else EpisodeEvent.END
             event.n_vision = event.n_touch = event.n_audio = episode.n_samples
             write("/cell/episode", event)
+            for modality, index in late:
+                write(f"/cell/samples/{modality}", sample(episode, modality, index, rng))
             if episode.predicted is not None:
                 write("/fusion/decision", MaterialDecision(
                     episode_id=episode.episode_id, predicted=episode.predicted, method="feature_mlp",
@@ -190,6 +199,42 @@ def test_messages_are_the_recorded_bytes_in_log_time_order(run_bag: RunBag) -> N
     assert events == [(episode.episode_id, event) for episode in EPISODES
                       for event in (EpisodeEvent.START, EpisodeEvent.END)]
     assert all(m.episode_event is None for m in messages if m.topic != "/cell/episode")
+
+
+def test_an_episode_ends_after_every_sample_it_counts(tmp_path: Path) -> None:
+    bag = write_run_bag(tmp_path / "late", EPISODES, late_touch=True)
+    with PlaybackReader(bag.path) as reader:
+        messages = list(reader.playback_messages())
+    replayed = [topic for topic in bag.written if reader.selection.accepts(topic)]
+    assert len(messages) == sum(len(bag.written[topic]) for topic in replayed)
+    for episode in EPISODES:
+        mine = [m for m in messages if m.episode_id == episode.episode_id]
+        assert mine[0].episode_event == (episode.episode_id, EpisodeEvent.START)
+        assert mine[-1].episode_event == (episode.episode_id, EpisodeEvent.END)
+        assert sum(1 for m in mine if m.modality == "touch") == episode.n_samples
+    ids = [m.episode_id for m in messages]
+    assert ids == sorted(ids, key=[e.episode_id for e in EPISODES].index), "episodes must not interleave"
+
+
+def _event(episode_id: str, event: int, touches: int = 0) -> PlaybackMessage:
+    return PlaybackMessage("/cell/episode", b"", 0, (episode_id, event), episode_id,
+                           counts=(("touch", touches),))
+
+
+def _touch(episode_id: str) -> PlaybackMessage:
+    return PlaybackMessage("/cell/samples/touch", b"", 0, episode_id=episode_id, modality="touch")
+
+
+def test_episode_order_holds_an_end_only_until_its_samples_or_the_next_end() -> None:
+    start_a, end_a, touch_a = _event("a", EpisodeEvent.START), _event("a", EpisodeEvent.END, 2), _touch("a")
+    start_b, abort_b = _event("b", EpisodeEvent.START), _event("b", EpisodeEvent.ABORT, 1)
+    touch_b = _touch("b")
+    late = [start_a, touch_a, end_a, start_b, touch_a, touch_b, abort_b]
+    assert list(in_episode_order(late)) == [start_a, touch_a, touch_a, end_a, start_b, touch_b, abort_b]
+    missing = [start_a, touch_a, end_a, start_b, abort_b, touch_b]  # a's second touch is not in the bag
+    assert list(in_episode_order(missing)) == [start_a, touch_a, end_a, start_b, touch_b, abort_b]
+    cut = [start_a, end_a, start_b]  # the bag ends first
+    assert list(in_episode_order(cut)) == cut
 
 
 def test_a_killed_recording_replays_up_to_its_last_chunk(run_bag: RunBag, tmp_path: Path) -> None:

@@ -7,7 +7,8 @@ ground truth), the QoS each topic was offered with, the messages in log-time ord
 pacing (recorded timing scaled by a rate, or as fast as possible).
 
 Messages of ``cell/episode`` also carry their decoded episode id and event, so the player can
-hold the next episode back until the previous one is decided.
+hold the next episode back until the previous one is decided, and every message is replayed in
+episode order: an episode's END or ABORT after every sample it counts.
 """
 
 from __future__ import annotations
@@ -16,8 +17,9 @@ import logging
 import re
 import struct
 import zlib
-from collections.abc import Iterator
-from dataclasses import dataclass
+from collections import Counter
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import yaml
@@ -65,8 +67,12 @@ class TopicSelection:
 
 #: The topic whose messages mark episodes (EpisodeEvent), in any namespace.
 EPISODE_TOPICS = TopicSelection((r"(.*/)?cell/episode",))
+#: The topics of the samples (Sample), one per modality, in any namespace.
+SAMPLE_TOPICS = TopicSelection((r"(.*/)?cell/samples/[^/]+",))
 #: The topics the cell latches (vamat_common.qos.CELL_STREAM), in any namespace: they replay latched.
-CELL_LATCHED = TopicSelection((*EPISODE_TOPICS.patterns, r"(.*/)?cell/samples/[^/]+"))
+CELL_LATCHED = TopicSelection((*EPISODE_TOPICS.patterns, *SAMPLE_TOPICS.patterns))
+#: EpisodeEvent's values of ``event`` (vamat_msgs/EpisodeEvent) that end an episode: END, ABORT.
+ENDING_EVENTS = (1, 2)
 
 
 @dataclass(frozen=True)
@@ -88,6 +94,79 @@ class PlaybackMessage:
     data: bytes  # the recorded CDR, published unchanged
     log_time_ns: int
     episode_event: tuple[str, int] | None = None  # (episode_id, event) on the episode topic
+    episode_id: str = ""  # the episode of an event or a sample; empty on other topics
+    modality: str = ""  # a sample's modality; empty on other topics
+    counts: tuple[tuple[str, int], ...] = ()  # an END or ABORT: the samples per modality it counts
+
+    @property
+    def ends_episode(self) -> bool:
+        return self.episode_event is not None and self.episode_event[1] in ENDING_EVENTS
+
+
+class EpisodeOrder:
+    """Hold back an episode's END or ABORT until every sample it counts has been replayed.
+
+    The recorder receives each topic on a subscription of its own, so a sample can be logged
+    after the event that ended its episode (seen in the file order of a killed recorder's bag,
+    and possible by log time). ``push`` returns what may be replayed now; messages of later
+    episodes wait behind a held event. The wait ends without the missing samples when another
+    episode ends first or at ``finish``: those samples are not in the bag.
+    """
+
+    def __init__(self) -> None:
+        self._taken: Counter[tuple[str, str]] = Counter()
+        self._held: PlaybackMessage | None = None
+        self._behind: list[PlaybackMessage] = []
+
+    def push(self, message: PlaybackMessage) -> list[PlaybackMessage]:
+        """Take the next message in bag order; return those to replay now, in order."""
+        held = self._held
+        if held is None:
+            self._taken[message.episode_id, message.modality] += 1
+            if message.ends_episode and not self._complete(message):
+                self._held = message
+                return []
+            return [message]
+        if message.modality and message.episode_id == held.episode_id:
+            self._taken[message.episode_id, message.modality] += 1
+            return [message, *self._release()] if self._complete(held) else [message]
+        self._behind.append(message)
+        if message.ends_episode:
+            logger.warning("%s ended without %s of the samples it counts: they are not in the bag",
+                           held.episode_id, self._missing(held))
+            return self._release()
+        return []
+
+    def finish(self) -> list[PlaybackMessage]:
+        """Return what is still held, at the end of the bag."""
+        if self._held is None:
+            return []
+        logger.warning("the bag ends before %s of %s's samples", self._missing(self._held),
+                       self._held.episode_id)
+        return self._release()
+
+    def _complete(self, event: PlaybackMessage) -> bool:
+        return not self._missing(event)
+
+    def _missing(self, event: PlaybackMessage) -> int:
+        taken = self._taken
+        return sum(max(0, count - taken[event.episode_id, modality]) for modality, count in event.counts)
+
+    def _release(self) -> list[PlaybackMessage]:
+        assert self._held is not None
+        released, behind = [self._held], self._behind
+        self._held, self._behind = None, []
+        for message in behind:
+            released += self.push(message)
+        return released
+
+
+def in_episode_order(messages: Iterable[PlaybackMessage]) -> Iterator[PlaybackMessage]:
+    """Yield ``messages`` with every episode's END or ABORT after the samples it counts."""
+    order = EpisodeOrder()
+    for message in messages:
+        yield from order.push(message)
+    yield from order.finish()
 
 
 def topic_from_channel(channel: Channel, type_name: str) -> PlaybackTopic:
@@ -109,10 +188,10 @@ def topic_from_channel(channel: Channel, type_name: str) -> PlaybackTopic:
 
 
 class PlaybackReader(BagReader):
-    """A bag opened for replay: the selected topics and their raw messages in log-time order.
+    """A bag opened for replay: the selected topics and their raw messages in episode order.
 
-    A bag that was not closed (its recorder was killed) is read in file order, which is the
-    order the recorder received the messages in.
+    Messages come in log-time order (file order in a bag that was not closed: its recorder was
+    killed), except that an episode's end waits for the samples it counts (``EpisodeOrder``).
     """
 
     def __init__(self, path: Path, selection: TopicSelection | None = None) -> None:
@@ -138,14 +217,22 @@ class PlaybackReader(BagReader):
         return tuple(found[topic] for topic in sorted(found))
 
     def playback_messages(self) -> Iterator[PlaybackMessage]:
-        """Yield every message of the replayed topics, episode events decoded."""
+        """Yield every message of the replayed topics in episode order, events and samples tagged."""
+        return in_episode_order(self._tagged_messages())
+
+    def _tagged_messages(self) -> Iterator[PlaybackMessage]:
         topics = [topic.topic for topic in self._topics]
         for schema, channel, record in self.raw_messages(topics):
-            event = None
+            message = PlaybackMessage(channel.topic, bytes(record.data), record.log_time)
             if EPISODE_TOPICS.accepts(channel.topic):
-                decoded = self.decode(schema, channel, record.data)
-                event = (decoded.episode_id, int(decoded.event))
-            yield PlaybackMessage(channel.topic, bytes(record.data), record.log_time, event)
+                event = self.decode(schema, channel, record.data)
+                counts = (("vision", event.n_vision), ("touch", event.n_touch), ("audio", event.n_audio))
+                message = replace(message, episode_event=(event.episode_id, int(event.event)),
+                                  episode_id=event.episode_id, counts=counts)
+            elif SAMPLE_TOPICS.accepts(channel.topic):
+                sample = self.decode(schema, channel, record.data)
+                message = replace(message, episode_id=sample.episode_id, modality=sample.modality)
+            yield message
 
 
 #: What a damaged MCAP file raises while it is read, besides the reader's own errors.
