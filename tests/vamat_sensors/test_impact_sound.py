@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,7 +18,7 @@ from vamat_sensors.core.impact_sound import (
     pulse_spectrum,
     synthesize_strike,
 )
-from vamat_sensors.core.modal_analysis import ModalModel, compute_modes
+from vamat_sensors.core.modal_analysis import ModalCache, ModalModel, compute_modes
 from vamat_sensors.core.scene_object import PhysicalMaterial
 
 STEEL = PhysicalMaterial(7850.0, 2.0e11, 0.29, 5.0, 3e-8)
@@ -145,6 +146,22 @@ def test_same_seed_same_clip(bar_modes: ModalModel) -> None:
     first = synthesize_strike(*args, np.random.default_rng(7)).samples
     assert first.tobytes() == synthesize_strike(*args, np.random.default_rng(7)).samples.tobytes()
     assert first.tobytes() != synthesize_strike(*args, np.random.default_rng(8)).samples.tobytes()
+
+
+def test_strikes_from_computed_and_from_cached_modes_are_identical(tmp_path: Path) -> None:
+    """A fresh clone computes the modes, a later run loads them: the clips must not differ by a bit."""
+    # Curved, unlike a box: struck points fall inside voxels, not on their faces (exact weights).
+    rod = trimesh.creation.cylinder(radius=0.02, height=0.1, sections=24)
+    computed = ModalCache(tmp_path).modes(rod, STEEL, 12, n_modes=8)  # the cache is empty: computes
+    cached = ModalCache(tmp_path).modes(rod, STEEL, 12, n_modes=8)  # loads what the first stored
+    points, faces = trimesh.sample.sample_surface(rod, 8, seed=0)
+    config = StrikeConfig(duration_s=0.2)
+    for point, face in zip(points, faces, strict=True):
+        direction = -rod.face_normals[face]
+        cold, warm = (synthesize_strike(model, STEEL, point, direction, 10.0, config,
+                                        np.random.default_rng(3)) for model in (computed, cached))
+        assert np.array_equal(cold.mode_amplitudes, warm.mode_amplitudes), point
+        assert np.array_equal(cold.samples, warm.samples), point
 
 
 def test_invalid_config_is_rejected() -> None:

@@ -124,7 +124,9 @@ def compute_modes(mesh: trimesh.Trimesh, material: PhysicalMaterial, resolution:
     underdamped = eigenvalues > damping**2
     frequencies = np.sqrt(np.where(underdamped, eigenvalues - damping**2, 0.0)) / (2.0 * np.pi)
     keep = elastic & underdamped & (frequencies >= band_hz[0]) & (frequencies <= band_hz[1])
-    shapes = vectors[:, keep].reshape(len(node_ijk), 3, -1).astype(np.float32)
+    # C order, as the cache loads them: the layout steers einsum's summation order in
+    # displacement_at, so strided shapes would make a cold strike differ from a warm one by an ulp.
+    shapes = np.ascontiguousarray(vectors[:, keep].reshape(len(node_ijk), 3, -1), dtype=np.float32)
     LOG.info("modal analysis at resolution %d: %d voxels, %d DOFs, %d audible modes up to %.0f Hz; "
              "voxels and assembly %.2f s, eigen-solve %.2f s", resolution, len(grid.voxel_ijk), n_dof,
              int(keep.sum()),
