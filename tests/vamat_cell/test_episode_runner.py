@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Iterator
 from types import SimpleNamespace
 
@@ -97,14 +98,17 @@ def test_a_failing_modality_aborts_the_episode_with_its_reason_and_what_was_take
     runner.close()
 
 
-def test_an_undecided_episode_and_a_collection_episode() -> None:
-    undecided = EpisodeRunner(
-        FakeSensing(decision=None), concurrent_sensing=True, wait_for_decision=True, warn=print
-    )
+def test_an_episode_without_decision_is_aborted_and_a_collection_episode_ends() -> None:
+    sensing = FakeSensing(decision=None)
+    undecided = EpisodeRunner(sensing, concurrent_sensing=True, wait_for_decision=True, warn=print)
     collecting = EpisodeRunner(
         FakeSensing(decision=None), concurrent_sensing=True, wait_for_decision=False, warn=print
     )
-    assert undecided.run(SPEC).status == "undecided" and collecting.run(SPEC).status == "ended"
+    outcome = undecided.run(SPEC)
+    assert (outcome.status, outcome.detail) == ("aborted", "no fused decision came in time")
+    assert [kind for kind, *_ in events(sensing)] == [EpisodeEventKind.START, EpisodeEventKind.END,
+                                                       EpisodeEventKind.ABORT]
+    assert collecting.run(SPEC).status == "ended"
     undecided.close()
     collecting.close()
 
@@ -154,15 +158,17 @@ def refused(reason: str) -> SimpleNamespace:
     return SimpleNamespace(success=False, message=reason)
 
 
-def caller(client: FakeClient, attempts: int = 3, aborting: threading.Event | None = None) -> RetryingCaller:
+def caller(client: FakeClient, attempts: int = 3, aborting: threading.Event | None = None,
+           servers: Iterator[int] | None = None) -> RetryingCaller:
     warnings: list[str] = []
     made = RetryingCaller(
         "tactile/probe",
         client,
-        RetryPolicy(1.0, attempts, 0.0),
+        RetryPolicy(60.0, attempts, 0.0),
         lambda future, timeout_s: future.done(),
         aborting or threading.Event(),
         warnings.append,
+        servers=None if servers is None else servers.__next__,
     )
     made.warnings = warnings
     return made
@@ -185,7 +191,7 @@ def test_a_call_is_retried_until_it_succeeds_and_gives_up_with_the_last_reason()
     assert len(client.calls) == 3 and client.removed == 1  # the timed-out request was withdrawn
     assert retrying.warnings == [
         "attempt 1/3: tactile/probe: object not loaded yet",
-        "attempt 2/3: tactile/probe: did not answer within 1.0 s",
+        "attempt 2/3: tactile/probe: did not answer within 60.0 s",
     ]
     failing = caller(FakeClient([FakeFuture(refused("bad point"))] * 2), attempts=2)
     with pytest.raises(EpisodeAbortedError, match="tactile/probe: bad point"):
@@ -207,6 +213,29 @@ def test_queued_answers_keep_their_order_and_a_failed_one_is_called_again() -> N
     answers = [answer.value for answer in caller(client).answers(["r0", "r1", "r2", "r3"], depth=3)]
     assert answers == [0, 1, 2, 3]
     assert client.calls == ["r0", "r1", "r2", "r3", "r1"]  # r1 queued, refused, called again
+
+
+@pytest.mark.parametrize(("counts", "how"), [
+    ([1, 1, 0, 1], "the dead server's lease ended first"),
+    ([1, 1, 2, 2], "the respawned server came up first"),
+])
+def test_a_request_lost_with_its_server_is_sent_again_at_once(counts: list[int], how: str) -> None:
+    """Counts: servers at sending, at the first check, at the second; then at the second sending."""
+    client = FakeClient([FakeFuture(done=False), FakeFuture(ok(4))])
+    retrying = caller(client, servers=iter(counts + [counts[-1]] * 5))
+    started = time.monotonic()
+    assert retrying.call("request").value == 4, how
+    assert time.monotonic() - started < 1.0, "it must not wait out the 60 s time-out"
+    assert client.calls == ["request", "request"] and client.removed == 1
+    assert retrying.warnings == ["attempt 1/3: tactile/probe: lost: its server went away (a crash?)"]
+
+
+def test_queued_requests_lost_with_their_server_are_all_sent_again() -> None:
+    lost = [FakeFuture(done=False) for _ in range(3)]
+    client = FakeClient([*lost, FakeFuture(ok(0)), FakeFuture(ok(1)), FakeFuture(ok(2))])
+    answers = caller(client, servers=iter([1, 1, 1, 0] + [1] * 20)).answers(["r0", "r1", "r2"], depth=3)
+    assert [answer.value for answer in answers] == [0, 1, 2]
+    assert client.calls == ["r0", "r1", "r2", "r0", "r1", "r2"] and client.removed == 3
 
 
 def test_an_abort_stops_the_next_call() -> None:

@@ -9,6 +9,10 @@
   on the loopback: a capture with the recorder listening took 22 ms instead of 10 ms. A larger
   segment keeps the cell's traffic in shared memory; UDPv4 stays for discovery and for any
   participant that cannot map the segment.
+
+  A participant that dies without saying goodbye (kill -9, a segfault) leaves the graph when its
+  lease ends: 4 s here instead of Fast DDS's 20 s, announced every second, so that a request lost
+  with a crashed server is noticed and sent again soon (vamat_cell.core.service_calls).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -25,6 +29,12 @@
     </transport_descriptors>
     <participant profile_name="vamat_cell" is_default_profile="true">
       <rtps>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>4</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
         <userTransports>
           <transport_id>vamat_shm</transport_id>
           <transport_id>vamat_udp</transport_id>

@@ -5,8 +5,9 @@ views at the planned viewpoints, probes touch and strikes audio at the planned p
 every result as a ``Sample``, and waits for the fused decision (``core.episode_runner``). The
 episodes run in the main thread and call services asynchronously, while an executor in another
 thread serves the responses; a failed call is retried a bounded number of times
-(``core.service_calls``), then the episode is aborted with the reason and the run goes on with
-the next one. With ``concurrent_sensing`` the three modalities are sensed at once (each sensor's
+(``core.service_calls``; a request lost to a crashed server is sent again as soon as the
+server is back), then the episode is aborted with the reason and the run goes on with the next
+one. With ``concurrent_sensing`` the three modalities are sensed at once (each sensor's
 requests in order), as separate sensor nodes allow; without it one request runs at a time, as a
 single arm carrying every sensor would. With ``start_on_trigger`` each episode waits until
 ``orchestrator/start_episode`` is called: a person puts the object in front of real sensors
@@ -17,6 +18,7 @@ This node only adapts: it builds the requests and samples, and implements ``Cell
 
 from __future__ import annotations
 
+import functools
 import sys
 import threading
 from collections.abc import Iterable, Iterator, Mapping
@@ -78,16 +80,19 @@ class OrchestratorNode(Node):
             warn=self.get_logger().warning,
         )
         group = ReentrantCallbackGroup()
+        clients = {name: self.create_client(srv_type, name, callback_group=group)
+                   for name, srv_type in SERVICES.items()}
         self._callers = {
             name: RetryingCaller(
                 name,
-                self.create_client(srv_type, name, callback_group=group),
+                client,
                 self.config.retry_policy,
                 spinning.wait_for,
                 self.runner.aborting,
                 self.get_logger().warning,
+                servers=functools.partial(self.count_services, client.srv_name),
             )
-            for name, srv_type in SERVICES.items()
+            for name, client in clients.items()
         }
         self._episode_pub = self.create_publisher(EpisodeEvent, "cell/episode", CELL_STREAM)
         self._sample_pubs = {

@@ -3,7 +3,9 @@
 An episode announces its START, loads the object, asks for a plan, takes every planned sample
 (one stream per modality, at once or one after another) and announces its END, or its ABORT
 with the reason when a service kept failing; with ``wait_for_decision`` it then waits for the
-fused decision. A failed modality sets ``aborting``, so that the others stop before their next
+fused decision, and announces an ABORT when none comes (a crash of the fusion or a classifier
+lost the episode): every episode ends decided, ended (collecting) or aborted with a reason, and
+the run goes on. A failed modality sets ``aborting``, so that the others stop before their next
 call. Nothing here knows ROS: the node implements ``CellSensing`` with service calls and
 publishers, a test with plain Python.
 """
@@ -57,7 +59,7 @@ class CellSensing(Protocol):
 @dataclass(frozen=True)
 class EpisodeOutcome:
     spec: EpisodeSpec
-    status: str  # "decided", "ended", "undecided" or "aborted"
+    status: str  # "decided", "ended" (collecting) or "aborted"
     detail: str = ""  # the decided material, or why the episode was aborted
 
     @property
@@ -99,7 +101,12 @@ class EpisodeRunner:
         if not self.wait_for_decision:
             return EpisodeOutcome(spec, "ended")
         decided = self.sensing.wait_for_decision(spec.episode_id)
-        return EpisodeOutcome(spec, "decided", decided) if decided else EpisodeOutcome(spec, "undecided")
+        if decided:
+            return EpisodeOutcome(spec, "decided", decided)
+        reason = "no fused decision came in time"
+        self._warn(f"{spec.episode_id} aborted: {reason}")
+        self.sensing.publish_event(spec, EpisodeEventKind.ABORT, counts, reason)
+        return EpisodeOutcome(spec, "aborted", reason)
 
     def _sense(self, streams: Mapping[str, Iterable[Any]], counts: dict[str, int]) -> None:
         """Take every modality's samples: one job per modality, run at once or one after another."""

@@ -7,6 +7,11 @@ to a node takes milliseconds to arrive, a respawning node is awaited by ``wait_f
 the caller handles an answer; a queued request that failed is called again under the same
 policy. The client is anything with rclpy's client methods (``ServiceClient``), so the policy is
 tested without ROS.
+
+A request whose server dies is lost (DDS does not hand it to the respawned server). Given
+``servers`` (how many servers the graph shows), a wait looks every ``SERVER_CHECK_S``: when the
+count falls to 0 (the dead server's lease ended) or rises above the count at sending (the new
+server came up first), the request is sent again at once instead of after the full time-out.
 """
 
 from __future__ import annotations
@@ -18,6 +23,10 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
+#: How often a wait for an answer looks whether the server it was sent to is still there, s.
+SERVER_CHECK_S = 0.25
+#: The reason of a request whose server went away while it waited.
+LOST = "lost: its server went away (a crash?)"
 
 class EpisodeAbortedError(RuntimeError):
     """A service kept failing, or another modality gave up; the message says which and why."""
@@ -62,6 +71,14 @@ def failure(future: ServiceFuture | None, answered: bool, timeout_s: float) -> s
     return None
 
 
+@dataclass(frozen=True)
+class Pending:
+    """A request sent: its future and how many servers there were when it went out."""
+
+    future: ServiceFuture
+    servers: int
+
+
 class RetryingCaller:
     """Calls one service under a retry policy; gives up at once when ``aborting`` is set."""
 
@@ -73,28 +90,34 @@ class RetryingCaller:
         wait_for: Callable[[ServiceFuture, float], bool],
         aborting: threading.Event,
         warn: Callable[[str], None],
+        servers: Callable[[], int] | None = None,
     ) -> None:
-        """``wait_for(future, timeout_s)`` blocks until the future is done (False on time-out)."""
+        """``wait_for(future, timeout_s)`` blocks until the future is done (False on time-out).
+
+        ``servers()`` counts the service's servers in the graph (None: a lost request is only
+        noticed at its time-out).
+        """
         self.service = service
         self._client = client
         self._policy = policy
         self._wait_for = wait_for
         self._aborting = aborting
         self._warn = warn
+        self._servers = servers
 
     def call(self, request: Any) -> Any:
         """Return the successful response to ``request``; raise EpisodeAbortedError when it keeps failing."""
         reason = ""
         for attempt in range(1, self._policy.max_attempts + 1):
             self._check_abort()
-            future = None
+            pending = None
             if self._client.wait_for_service(timeout_sec=self._policy.timeout_s):
-                future = self._client.call_async(request)
-            answer, reason = self._settle(future)
+                pending = self._send(request)
+            answer, reason = self._settle(pending)
             if reason is None:
                 return answer
             self._warn(f"attempt {attempt}/{self._policy.max_attempts}: {self.service}: {reason}")
-            if attempt < self._policy.max_attempts:
+            if attempt < self._policy.max_attempts and reason != LOST:  # lost: wait_for_service waits
                 time.sleep(self._policy.retry_delay_s * 2 ** (attempt - 1))
         raise EpisodeAbortedError(f"{self.service}: {reason}")
 
@@ -104,35 +127,54 @@ class RetryingCaller:
             yield from (self.call(request) for request in requests)
             return
         waiting = iter(requests)
-        queued: deque[tuple[Any, ServiceFuture | None]] = deque()  # (request, future; None: call again)
+        queued: deque[tuple[Any, Pending | None]] = deque()  # (request, pending; None: call again)
 
         def top_up() -> None:
             while len(queued) < depth and (request := next(waiting, None)) is not None:
                 ready = self._client.service_is_ready()
-                queued.append((request, self._client.call_async(request) if ready else None))
+                queued.append((request, self._send(request) if ready else None))
 
         top_up()
         while queued:
-            request, future = queued.popleft()
+            request, pending = queued.popleft()
             self._check_abort()
-            answer, reason = self._settle(future) if future is not None else (None, "")
-            if reason and future is not None and not future.done():  # timed out: the server is gone
-                for index, (other, other_future) in enumerate(queued):
-                    if other_future is not None:
-                        self._client.remove_pending_request(other_future)
+            answer, reason = self._settle(pending) if pending is not None else (None, "")
+            if reason and pending is not None and not pending.future.done():  # the server is gone
+                for index, (other, other_pending) in enumerate(queued):
+                    if other_pending is not None:
+                        self._client.remove_pending_request(other_pending.future)
                     queued[index] = (other, None)
             if reason:
                 self._warn(f"queued {self.service} request: {reason}; calling it again")
             top_up()
             yield answer if reason is None else self.call(request)
 
-    def _settle(self, future: ServiceFuture | None) -> tuple[Any, str | None]:
+    def _send(self, request: Any) -> Pending:
+        servers = self._servers() if self._servers is not None else 0
+        return Pending(self._client.call_async(request), servers)
+
+    def _settle(self, pending: Pending | None) -> tuple[Any, str | None]:
         """Wait for a call's answer; return (response, None) on success, else (None, the reason)."""
-        answered = future is not None and self._wait_for(future, self._policy.timeout_s)
-        if future is not None and not answered:
-            self._client.remove_pending_request(future)
-        reason = failure(future, answered, self._policy.timeout_s)
-        return (future.result(), None) if reason is None else (None, reason)
+        if pending is None:
+            return None, failure(None, False, self._policy.timeout_s)
+        answered, lost = self._wait(pending)
+        if not answered:
+            self._client.remove_pending_request(pending.future)
+        reason = LOST if lost else failure(pending.future, answered, self._policy.timeout_s)
+        return (pending.future.result(), None) if reason is None else (None, reason)
+
+    def _wait(self, pending: Pending) -> tuple[bool, bool]:
+        """Wait until the answer comes, the time-out passes or the server goes away: (answered, lost)."""
+        if self._servers is None:
+            return self._wait_for(pending.future, self._policy.timeout_s), False
+        deadline = time.monotonic() + self._policy.timeout_s
+        while not self._wait_for(pending.future, min(SERVER_CHECK_S, self._policy.timeout_s)):
+            servers = self._servers()
+            if servers == 0 or servers > pending.servers:
+                return False, True
+            if time.monotonic() >= deadline:
+                return False, False
+        return True, False
 
     def _check_abort(self) -> None:
         if self._aborting.is_set():
