@@ -4,7 +4,9 @@
 surfaces before anything starts; then the launcher claims a private ROS domain, starts the
 nodes, waits with a small rclpy node until every awaited service and topic exists, and
 supervises the nodes until Ctrl-C/SIGTERM, a failure, or the exit of the node that ends the run
-(``exit_stops_cell``, the orchestrator). The only rclpy code of the launcher is in this module.
+(``exit_stops_cell``, the orchestrator). Before it starts, the bags that crashed recorders left
+unfinished in the cell's bag folder are repaired (``core.bag_repair``). The only rclpy code of
+the launcher is in this module.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from pathlib import Path
 
 import yaml
 
+from vamat_cell.core.bag_repair import DAMAGED_RECORD_ERRORS, BagRepairError, repair_bag, unfinished_bags
 from vamat_cell.core.cell_config import CellConfigError, apply_settings, load_cell_config, select_nodes
 from vamat_cell.core.cell_plan import CellPlan, NodeLaunch, plan_cell
 from vamat_cell.core.domain import claim_domain, isolated_environment
@@ -31,6 +34,7 @@ from vamat_cell.core.process_supervisor import (
     NodeStartError,
     ProcessSupervisor,
 )
+from vamat_common.bag_reader import BagReadError
 
 logger = logging.getLogger("vamat_cell.launcher")
 
@@ -76,11 +80,23 @@ def prepare(options: LaunchOptions) -> CellPlan:
 def launch(options: LaunchOptions) -> int:
     """Run the cell until it ends or is stopped; return the process exit code."""
     plan = prepare(options)
+    repair_unfinished_bags(plan.bag_path.parent)
     stop = threading.Event()
     with stop_on_signals(stop), claim_domain(options.domain_id) as claim:
         held = () if claim.fileno() is None else (claim.fileno(),)
         return run(plan, claim.domain_id, stop, serve=options.serve, echo=options.echo,
                    watchers=options.watchers, held_fds=held)
+
+
+def repair_unfinished_bags(bag_root: Path) -> None:
+    """Finish the bags that crashed recorders left in ``bag_root``, so that every tool reads them."""
+    for bag in unfinished_bags(bag_root):
+        try:
+            logger.warning("%s", repair_bag(bag).describe())
+        except BagRepairError as error:  # another cell is recording it
+            logger.info("not repairing %s: %s", bag, error)
+        except (BagReadError, OSError, *DAMAGED_RECORD_ERRORS) as error:
+            logger.warning("cannot repair %s: %s", bag, error)
 
 
 def run(

@@ -2,7 +2,9 @@
 
 Topics are discovered periodically, so those that appear later are recorded too. Messages are
 taken as raw CDR (``raw=True``) and written as they are; the bag is flushed periodically and
-closed cleanly (MCAP summary, ``metadata.yaml``) on SIGINT/SIGTERM.
+closed cleanly (MCAP summary, ``metadata.yaml``) on SIGINT/SIGTERM. A recorder respawned after
+a crash finds its run's bag unfinished: it reindexes the crashed recorder's file and records on
+into the next file of the same bag (``resume``), so a crash loses at most one flush interval.
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ class RecorderConfig:
     writer: BagWriterConfig
     discovery_period_s: float
     queue_depth: int
+    resume: bool
 
     def __post_init__(self) -> None:
         if not self.run_id or "/" in self.run_id:
@@ -76,7 +79,7 @@ class RecorderNode(Node):
         super().__init__("recorder")
         self.config = self._read_config()
         self.writer = BagWriter(self.config.bag_dir, self.config.writer,
-                                custom_data={"run_id": self.config.run_id})
+                                custom_data={"run_id": self.config.run_id}, resume=self.config.resume)
         self._recorded: dict[str, object] = {}
         self._skipped: set[str] = set()
         self._discovery = self.create_timer(self.config.discovery_period_s, self._discover)
@@ -96,6 +99,7 @@ class RecorderNode(Node):
             "chunk_size": (256 * 1024, "MCAP chunk size, bytes"),
             "compression": ("none", "MCAP chunk compression: none (least CPU), lz4 or zstd (smaller bags)"),
             "flush_interval_s": (0.5, "flush the bag to disk at least this often, s (what a crash can lose)"),
+            "resume": (True, "continue an unfinished bag of the same run id in a new file (after a crash)"),
         }
         for name, (default, description) in parameters.items():
             self.declare_parameter(name, default, ParameterDescriptor(description=description))
@@ -107,6 +111,7 @@ class RecorderNode(Node):
             writer=BagWriterConfig(value["chunk_size"], value["compression"], value["flush_interval_s"]),
             discovery_period_s=value["discovery_period_s"],
             queue_depth=value["queue_depth"],
+            resume=value["resume"],
         )
 
     def _parameter_value(self, name: str) -> object:
@@ -140,7 +145,7 @@ class RecorderNode(Node):
         # The QoS requested is what every publisher offers, so rclpy's default QoS event handlers
         # (two per subscription) would only add to the wait set the executor rebuilds per message.
         self._recorded[topic] = self.create_subscription(
-            message_class, topic, functools.partial(self._on_message, channel),
+            message_class, topic, functools.partial(self._on_message, topic, channel),
             requested_profile(qos, self.config.queue_depth), raw=True,
             event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
         self.get_logger().info(f"recording {topic} ({type_name}, {qos.reliability}, {qos.durability})")
@@ -149,9 +154,12 @@ class RecorderNode(Node):
         self._skipped.add(topic)
         self.get_logger().warning(f"not recording {topic}: {reason}")
 
-    def _on_message(self, channel: int, data: bytes, info: dict) -> None:
+    def _on_message(self, topic: str, channel: int, data: bytes, info: dict) -> None:
         received_ns = info.get("received_timestamp") or time.time_ns()
-        self.writer.write(channel, data, received_ns, info.get("source_timestamp") or received_ns)
+        sent_ns = info.get("source_timestamp") or received_ns
+        if self.writer.recorded_before(topic, sent_ns):  # a latched message, again after a respawn
+            return
+        self.writer.write(channel, data, received_ns, sent_ns)
 
     def destroy_node(self) -> None:
         """Close the bag (MCAP summary and metadata.yaml) before the node goes."""

@@ -46,6 +46,23 @@ class QosProfile:
             if getattr(self, name) not in kinds:
                 raise ValueError(f"QoS {name} {getattr(self, name)!r} is not one of {kinds}")
 
+    @classmethod
+    def from_dict(cls, entry: Mapping[str, object]) -> QosProfile:
+        """Read a profile back from rosbag2's version 9 layout (what ``to_dict`` writes)."""
+        def nanoseconds(key: str) -> int:
+            value = entry.get(key)
+            if not isinstance(value, Mapping):
+                return INFINITE_NS
+            return int(value.get("sec", 0)) * _NS_PER_S + int(value.get("nsec", 0))
+
+        return cls(history=str(entry.get("history", "unknown")), depth=int(entry.get("depth", 0)),
+                   reliability=str(entry.get("reliability", "reliable")),
+                   durability=str(entry.get("durability", "volatile")),
+                   deadline_ns=nanoseconds("deadline"), lifespan_ns=nanoseconds("lifespan"),
+                   liveliness=str(entry.get("liveliness", "automatic")),
+                   liveliness_lease_duration_ns=nanoseconds("liveliness_lease_duration"),
+                   avoid_ros_namespace_conventions=bool(entry.get("avoid_ros_namespace_conventions", False)))
+
     def to_dict(self) -> dict[str, object]:
         """Return the profile in rosbag2's version 9 layout (key order included)."""
         return {

@@ -9,11 +9,18 @@ bounds it by size). Schemas, channel metadata (``offered_qos_profiles``, ``topic
 and ``metadata.yaml`` are written the way rosbag2 Jazzy writes them, so the bag reads in
 rosbags, mcap's readers, Foxglove and ``ros2 bag``.
 
-A bag directory ``<dir>/`` holds ``<dir>_0.mcap`` and, once closed, ``metadata.yaml``.
+A bag directory ``<dir>/`` holds ``<dir>_0.mcap`` and, once closed, ``metadata.yaml``. The file
+being written is locked (``flock``), so that a repair never touches it. With ``resume`` a writer
+continues the unfinished bag of a crashed one: its files are reindexed (``bag_repair``) and
+recording goes on in the next file, ``<dir>_1.mcap``, as rosbag2 splits a bag; ``metadata.yaml``
+then lists every file (a folder without MCAP files, or a finished bag, is never written into).
+A latched topic's publishers hand their history to the new recorder
+again; ``recorded_before`` tells which of those messages the earlier files hold already.
 """
 
 from __future__ import annotations
 
+import fcntl
 import logging
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -31,6 +38,8 @@ from vamat_cell.core.bag_metadata import (
     metadata_yaml,
     qos_profiles_yaml,
 )
+from vamat_cell.core.bag_repair import finish_files, split_metadata_yaml
+from vamat_common.bag_reader import McapFile
 from vamat_common.message_definitions import MessageDefinitionSource
 
 logger = logging.getLogger(__name__)
@@ -66,9 +75,24 @@ class BagWriterConfig:
             raise ValueError(f"flush_interval_s must be positive, got {self.flush_interval_s}")
 
 
-def mcap_path(bag_dir: Path) -> Path:
-    """Return the MCAP file of a bag directory, named like rosbag2 names it."""
-    return bag_dir / f"{bag_dir.name}_0.mcap"
+def mcap_path(bag_dir: Path, index: int = 0) -> Path:
+    """Return the ``index``-th MCAP file of a bag directory, named like rosbag2 names it."""
+    return bag_dir / f"{bag_dir.name}_{index}.mcap"
+
+
+def latched_messages(files: Sequence[Path]) -> set[tuple[str, int]]:
+    """Return (topic, publish time) of every message on a transient-local topic of ``files``."""
+    found = set()
+    for path in files:
+        file = McapFile(path)
+        try:
+            latched = [channel.topic for _, channel in file.channels()
+                       if "durability: transient_local" in channel.metadata.get("offered_qos_profiles", "")]
+            found.update((channel.topic, message.publish_time)
+                         for _, channel, message in file.raw_messages(set(latched)) if latched)
+        finally:
+            file.stream.close()
+    return found
 
 
 class BagWriter:
@@ -81,19 +105,31 @@ class BagWriter:
     def __init__(self, bag_dir: Path, config: BagWriterConfig | None = None, *,
                  definitions: MessageDefinitionSource | None = None,
                  custom_data: Mapping[str, str] | None = None,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] = time.monotonic, resume: bool = False) -> None:
         self.bag_dir = Path(bag_dir)
         self.config = config or BagWriterConfig()
         self._definitions = definitions or MessageDefinitionSource()
         self._custom_data = dict(custom_data or {})
         self._clock = clock
+        self._earlier: list[BagInfo] = []  # the files of the crashed writers this one continues
+        self._latched_before: set[tuple[str, int]] = set()  # their latched (topic, publish time)
         try:
             self.bag_dir.mkdir(parents=True, exist_ok=False)
         except FileExistsError:
-            raise BagExistsError(f"bag directory {self.bag_dir} exists already; "
-                                 "choose another run id, a recording is never overwritten") from None
-        self.path = mcap_path(self.bag_dir)
-        self._stream: BinaryIO = self.path.open("wb")
+            earlier_files = sorted(self.bag_dir.glob("*.mcap"))
+            if not (resume and earlier_files) or (self.bag_dir / METADATA_FILE).exists():
+                raise BagExistsError(f"bag directory {self.bag_dir} exists already; "
+                                     "choose another run id, a recording is never overwritten") from None
+            self._earlier, repaired = finish_files(earlier_files)
+            self._latched_before = latched_messages(earlier_files)
+            logger.warning("continuing the unfinished bag %s (%d files, %s reindexed)", self.bag_dir,
+                           len(self._earlier), ", ".join(repaired) or "none")
+        self.path = mcap_path(self.bag_dir, len(self._earlier))
+        # Locked before it gets its name, so that a repair can never find it unlocked.
+        creating = self.path.with_name(f".{self.path.name}.creating")
+        self._stream: BinaryIO = creating.open("xb")
+        fcntl.flock(self._stream, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        creating.rename(self.path)
         self._writer = Writer(self._stream, chunk_size=self.config.chunk_size,
                               compression=COMPRESSIONS[self.config.compression])
         self._writer.start(profile=PROFILE, library="vamat_cell bag_writer")
@@ -149,6 +185,10 @@ class BagWriter:
         logger.info("recording %s (%s)", topic, type_name)
         return channel_id
 
+    def recorded_before(self, topic: str, publish_time_ns: int) -> bool:
+        """Whether a latched message is in the files of the writers this one continues."""
+        return (topic, publish_time_ns) in self._latched_before
+
     def write(self, channel_id: int, data: bytes, log_time_ns: int,
               publish_time_ns: int | None = None) -> None:
         """Append one serialized message; ``log_time_ns`` is when it was received.
@@ -189,7 +229,8 @@ class BagWriter:
         if self._closed:
             return info
         self._closed = True
-        text = metadata_yaml(info)
+        text = split_metadata_yaml([*self._earlier, info], self._custom_data) if self._earlier \
+            else metadata_yaml(info)
         try:
             # rosbag2 keeps a copy of metadata.yaml inside the MCAP file, for bags moved without it.
             self._writer.add_metadata("rosbag2", {"serialized_metadata": text, "ROS_DISTRO": ROS_DISTRO})
