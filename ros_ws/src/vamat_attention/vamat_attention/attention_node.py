@@ -38,7 +38,7 @@ from vamat_common.announcements import read_object_mesh, wrong_object
 from vamat_common.conversions import ConversionError
 from vamat_common.nodes import declare_parameters, spin_node
 from vamat_common.parameters import config_from_parameters, described, parameter_table
-from vamat_common.qos import LATCHED
+from vamat_common.qos import LATCHED, SERVICES
 from vamat_msgs.msg import InterestPoints, ObjectInfo, Viewpoints
 from vamat_msgs.srv import CaptureView, PlanSampling
 
@@ -77,14 +77,15 @@ class AttentionNode(Node):
         self._io_group = ReentrantCallbackGroup()  # camera answers and timers, served while a plan awaits
         self.create_subscription(ObjectInfo, "scene/object", self._on_object, LATCHED,
                                  callback_group=self._io_group, raw=True)
-        self._camera = self.create_client(CaptureView, self.config.camera_service,
+        self._camera = self.create_client(CaptureView, self.config.camera_service, qos_profile=SERVICES,
                                           callback_group=self._io_group)
         self._points_pub = self.create_publisher(InterestPoints, "attention/interest_points", LATCHED)
         self._viewpoints_pub = self.create_publisher(Viewpoints, "attention/viewpoints", LATCHED)
         self._markers_pub = self.create_publisher(MarkerArray, "attention/markers", LATCHED)
         self._saliency_pub = self.create_publisher(Image, "attention/saliency", 10)
-        self._service = self.create_service(PlanSampling, "attention/plan", self._on_plan,
-                                            callback_group=MutuallyExclusiveCallbackGroup())
+        self._service = self.create_service(
+            PlanSampling, "attention/plan", self._on_plan, qos_profile=SERVICES,
+            callback_group=MutuallyExclusiveCallbackGroup())
         self._service.configure_introspection(self.get_clock(), qos_profile_system_default,
                                               ServiceIntrospectionState.CONTENTS)
         self.get_logger().info(f"attention ready: {self.config.planner.exploration_views} exploration views, "

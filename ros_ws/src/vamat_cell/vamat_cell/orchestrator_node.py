@@ -47,12 +47,12 @@ from vamat_cell.graph_readiness import Listeners, wait_for_listeners
 from vamat_cell.spinning import SpinningThread
 from vamat_common.nodes import declare_parameters
 from vamat_common.parameters import config_from_parameters, parameter_table
-from vamat_common.qos import CELL_STREAM, VOTES
+from vamat_common.qos import CELL_STREAM, SERVICES, VOTES
 from vamat_msgs.msg import EpisodeEvent, MaterialDecision, Sample
 from vamat_msgs.srv import CaptureView, ImpactProbe, ListObjects, LoadObject, PlanSampling, TactileProbe
 
 #: The services an episode calls, with their types.
-SERVICES = {
+SERVICE_TYPES = {
     "scene/list_objects": ListObjects,
     "scene/load_object": LoadObject,
     "attention/plan": PlanSampling,
@@ -80,8 +80,8 @@ class OrchestratorNode(Node):
             warn=self.get_logger().warning,
         )
         group = ReentrantCallbackGroup()
-        clients = {name: self.create_client(srv_type, name, callback_group=group)
-                   for name, srv_type in SERVICES.items()}
+        clients = {name: self.create_client(srv_type, name, qos_profile=SERVICES, callback_group=group)
+                   for name, srv_type in SERVICE_TYPES.items()}
         self._callers = {
             name: RetryingCaller(
                 name,
@@ -111,7 +111,8 @@ class OrchestratorNode(Node):
         self._triggered = threading.Event()
         if self.config.start_on_trigger:
             self.create_service(
-                Trigger, "orchestrator/start_episode", self._on_start_episode, callback_group=group
+                Trigger, "orchestrator/start_episode", self._on_start_episode, qos_profile=SERVICES,
+                callback_group=group,
             )
 
     def run(self) -> int:

@@ -9,11 +9,14 @@ matched is lost to a volatile subscriber (under load a classifier's side can lag
 The publishers keep a few episodes; the classify nodes request a little more, so that nothing
 the publisher still holds is refused by the subscriber's depth. Votes and decisions are volatile:
 they matter only to nodes that are up while the episode runs.
+
+Services keep up to 100 requests waiting (``SERVICES``): with ROS's default depth of 10, three
+clients sending four probes each at once lost the oldest waiting request at the server.
 """
 
 from __future__ import annotations
 
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 #: scene/object, attention/interest_points, attention/viewpoints, attention/markers.
 LATCHED = QoSProfile(
@@ -32,3 +35,9 @@ CELL_STREAM_INPUT = QoSProfile(
 
 #: classify/*/votes and fusion/decision: few messages that must not be lost, room for a whole episode.
 VOTES = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+#: Every service of the cell, server and client side: requests wait at the server, none is dropped.
+SERVICES = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)

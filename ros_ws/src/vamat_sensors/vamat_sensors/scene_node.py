@@ -19,7 +19,7 @@ from std_msgs.msg import Header
 
 from vamat_common import conversions
 from vamat_common.nodes import declare_parameters, spin_node
-from vamat_common.qos import LATCHED
+from vamat_common.qos import LATCHED, SERVICES
 from vamat_common.text import shown
 from vamat_msgs.msg import MaterialLabel, ObjectInfo
 from vamat_msgs.srv import ListObjects, LoadObject
@@ -63,8 +63,10 @@ class SceneNode(Node):
         self._mesh_msgs: dict[str, Mesh] = {}  # object id -> its mesh message, built on first load
         self._object_pub = self.create_publisher(ObjectInfo, "scene/object", LATCHED)
         self._truth_pub = self.create_publisher(MaterialLabel, "scene/ground_truth", LATCHED)
-        self._services = [self.create_service(ListObjects, "scene/list_objects", self._on_list),
-                          self.create_service(LoadObject, "scene/load_object", self._on_load)]
+        self._services = [
+            self.create_service(ListObjects, "scene/list_objects", self._on_list, qos_profile=SERVICES),
+            self.create_service(LoadObject, "scene/load_object", self._on_load, qos_profile=SERVICES),
+        ]
         for service in self._services:
             service.configure_introspection(self.get_clock(), qos_profile_system_default,
                                             ServiceIntrospectionState.CONTENTS)

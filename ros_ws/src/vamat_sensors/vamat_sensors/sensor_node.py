@@ -25,7 +25,7 @@ from rclpy.service import Service
 from vamat_common.announcements import read_announcement, wrong_object
 from vamat_common.conversions import ConversionError
 from vamat_common.nodes import INTROSPECTION, declare_parameters
-from vamat_common.qos import LATCHED
+from vamat_common.qos import LATCHED, SERVICES
 from vamat_msgs.msg import ObjectInfo
 from vamat_sensors.core.object_library import load_object_set
 from vamat_sensors.core.scene_object import SceneObject
@@ -84,7 +84,7 @@ class SimulatedSensorNode(Node):
                 response.success, response.message = False, f"internal error: {error!r}"
                 return response
 
-        service = self.create_service(srv_type, name, callback)
+        service = self.create_service(srv_type, name, callback, qos_profile=SERVICES)
         service.configure_introspection(self.get_clock(), qos_profile_system_default,
                                         INTROSPECTION[self.parameter_values["service_introspection"]])
         return service
