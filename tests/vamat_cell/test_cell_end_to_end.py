@@ -14,12 +14,14 @@ from __future__ import annotations
 
 import os
 import signal
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import foxglove_readers
 import numpy as np
 import pytest
+import yaml
 from cell_runs import (
     ABORT,
     END,
@@ -31,6 +33,7 @@ from cell_runs import (
     run_cell,
     write_cell_config,
 )
+from rosbags.rosbag2 import Reader
 from service_msgs.msg import ServiceEventInfo
 
 from vamat_cell.core.run_report import episode_results
@@ -166,10 +169,10 @@ def test_replaying_the_live_bag_decides_what_the_live_run_decided(live: LiveRun)
 
 def test_a_killed_simulator_is_reported_and_respawned_and_the_run_goes_on(tmp_path: Path) -> None:
     # Episodes: A:attention, A:random, B:attention, B:random. The kill lands while B:attention
-    # plans (seconds of exploration views), before its touch probes: that episode is affected.
+    # plans (seconds of exploration views), before its touch probes: they wait for the respawn.
     objects = LIVE_OBJECTS[:2]
     episodes = [f"{object_id}:{strategy}" for object_id in objects for strategy in STRATEGIES]
-    config = collection_config(tmp_path / "cell.yaml", respawn=("tactile",), service_timeout_s=15.0)
+    config = collection_config(tmp_path / "cell.yaml", service_timeout_s=15.0)  # respawn: the default
     run = CellRun(tmp_path, ["--config", str(config), "--run-id", "killed",
                              *episode_settings(objects, STRATEGIES)])
     try:
@@ -188,15 +191,43 @@ def test_a_killed_simulator_is_reported_and_respawned_and_the_run_goes_on(tmp_pa
 
     contents = read_bag(tmp_path / "bags" / "killed")
     assert contents.episode_ids() == episodes, output
-    for episode_id in (*episodes[:2], episodes[3]):
+    for episode_id in episodes:  # the affected episode too: its probes went to the respawned node
         assert [event.event for event in contents.events_of(episode_id)] == [START, END], output
-    affected = contents.events_of(episodes[2])
-    if affected[-1].event == ABORT:  # every attempt failed: the reason names the service
-        assert "tactile/probe" in affected[-1].message, affected[-1]
-    else:  # retried until the respawned node answered: every sample is there
-        assert [event.event for event in affected] == [START, END], affected
-        touch = [s for s in contents.samples["touch"] if s.episode_id == episodes[2]]
-        assert len(touch) == affected[-1].n_touch >= 1
+    affected = contents.events_of(episodes[2])[-1]
+    touch = [s for s in contents.samples["touch"] if s.episode_id == episodes[2]]
+    assert len(touch) == affected.n_touch == 2
+
+
+def test_a_killed_recorder_goes_on_in_a_new_file_of_a_bag_every_reader_reads(tmp_path: Path) -> None:
+    objects = LIVE_OBJECTS[:2]
+    episodes = [f"{object_id}:{strategy}" for object_id in objects for strategy in STRATEGIES]
+    config = collection_config(tmp_path / "cell.yaml")
+    run = CellRun(tmp_path, ["--config", str(config), "--run-id", "recorder",
+                             *episode_settings(objects, STRATEGIES)])
+    try:
+        run.wait_for_line(rf"\]: episode 2/4: {episodes[1]}", RUN_TIMEOUT_S)
+        time.sleep(1.0)  # its probes are under way
+        os.kill(run.pids()["recorder"][0], signal.SIGKILL)
+        code = run.finish(RUN_TIMEOUT_S)
+    finally:
+        run.kill()
+    output = run.output()
+    assert code == 0 and "respawning recorder (restart 1" in output, output
+    bag = tmp_path / "bags" / "recorder"
+    assert sorted(path.name for path in bag.glob("*.mcap")) == ["recorder_0.mcap", "recorder_1.mcap"]
+    with Reader(bag) as reader:  # rosbags needs metadata.yaml and indexed files
+        assert reader.message_count > 0
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert info["relative_file_paths"] == ["recorder_0.mcap", "recorder_1.mcap"]
+    contents = read_bag(bag)
+    assert contents.episode_ids() == episodes, output
+    for episode_id in episodes:  # latched history refills what the recorder missed, once
+        events = [event.event for event in contents.events_of(episode_id)]
+        assert events == [START, END], (episode_id, events)
+        last = contents.events_of(episode_id)[-1]
+        for modality, count in (("vision", last.n_vision), ("touch", last.n_touch), ("audio", last.n_audio)):
+            indices = sorted(s.index for s in contents.samples[modality] if s.episode_id == episode_id)
+            assert indices == list(range(count)), (episode_id, modality, indices)
 
 
 def test_a_modality_that_keeps_failing_aborts_its_episode_and_the_run_goes_on(tmp_path: Path) -> None:

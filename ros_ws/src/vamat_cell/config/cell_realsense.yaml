@@ -34,12 +34,14 @@ cell:
     - name: recorder
       package: vamat_cell
       executable: recorder
+      respawn: true
       parameters: [vamat_cell/recorder.yaml]
       overrides: {output_dir: "${bag_dir}", run_id: "${run_id}"}
 
     - name: scene
       package: vamat_sensors
       executable: scene
+      respawn: true
       parameters: [vamat_sensors/scene.yaml]
       wait_for_services: [scene/list_objects, scene/load_object]
 
@@ -51,42 +53,49 @@ cell:
     - name: tactile
       package: vamat_sensors
       executable: tactile
+      respawn: true
       parameters: [vamat_sensors/tactile.yaml]
       wait_for_services: [tactile/probe]
 
     - name: impact_audio
       package: vamat_sensors
       executable: impact_audio
+      respawn: true
       parameters: [vamat_sensors/impact_audio.yaml]
       wait_for_services: [impact_audio/probe]
 
     - name: attention
       package: vamat_attention
       executable: attention
+      respawn: true
       parameters: [vamat_attention/attention.yaml]
       wait_for_services: [attention/plan]
 
     - name: vision_classifier
       package: vamat_classify
       executable: vision_classifier
+      respawn: true
       parameters: [vamat_classify/vision_classifier.yaml]
       wait_for_topics: [classify/vision/votes]
 
     - name: touch_classifier
       package: vamat_classify
       executable: touch_classifier
+      respawn: true
       parameters: [vamat_classify/touch_classifier.yaml]
       wait_for_topics: [classify/touch/votes]
 
     - name: audio_classifier
       package: vamat_classify
       executable: audio_classifier
+      respawn: true
       parameters: [vamat_classify/audio_classifier.yaml]
       wait_for_topics: [classify/audio/votes]
 
     - name: fusion
       package: vamat_classify
       executable: fusion
+      respawn: true
       parameters: [vamat_classify/fusion.yaml]
       wait_for_topics: [fusion/decision]
 
