@@ -2,7 +2,8 @@
 
 One class serves vision, touch and audio; the console scripts ``vision_classifier``,
 ``touch_classifier`` and ``audio_classifier`` fix the modality and the node name. Without a
-usable checkpoint the node refuses to start and says how to train one.
+usable checkpoint the node refuses to start and says how to train one. A respawned classifier
+classifies the samples of the running episode that were sent before it started (``OpenEpisode``).
 """
 
 from __future__ import annotations
@@ -18,10 +19,10 @@ from vamat_classify import conversions
 from vamat_classify.checkpoint import HOW_TO_TRAIN, CheckpointError, load_checkpoint
 from vamat_classify.core.classifier import MaterialClassifier
 from vamat_classify.core.dataset import MODALITIES
-from vamat_classify.latched_inputs import StartTime
+from vamat_classify.latched_inputs import OpenEpisode, StartTime
 from vamat_common.nodes import spin_node
 from vamat_common.qos import CELL_STREAM_INPUT, VOTES
-from vamat_msgs.msg import MaterialVote, Sample
+from vamat_msgs.msg import EpisodeEvent, MaterialVote, Sample
 
 
 class ClassifierStartError(RuntimeError):
@@ -65,16 +66,27 @@ class ClassifierNode(Node):
                                        f"not {modality}; {HOW_TO_TRAIN}")
         self.classifier = MaterialClassifier.from_checkpoint(payload, self.config.device)
         self.publisher = self.create_publisher(MaterialVote, f"classify/{modality}/votes", VOTES)
+        self.open_episode = OpenEpisode()
+        self.create_subscription(EpisodeEvent, "cell/episode", self.on_episode, CELL_STREAM_INPUT)
         self.subscription = self.create_subscription(Sample, f"cell/samples/{modality}", self.on_sample,
                                                      CELL_STREAM_INPUT)
         self.get_logger().info(f"classifying {modality} samples with {self.classifier.model_id} "
                                f"({self.config.checkpoint})")
 
+    def on_episode(self, event: EpisodeEvent, info: dict) -> None:
+        if event.event == EpisodeEvent.START:
+            for sample in self.open_episode.started(event.episode_id, live=not self.started.predates(info)):
+                self.classify(sample)
+
     def on_sample(self, sample: Sample, info: dict) -> None:
-        """Classify one sample and publish its vote; a bad sample is logged, never fatal."""
-        if self.started.predates(info):
-            self.get_logger().debug(f"skipping {sample.episode_id}/{sample.index}: sent before we started")
+        if self.started.predates(info) and not self.open_episode.admit(sample.episode_id, sample):
+            self.get_logger().debug(f"not classifying {sample.episode_id}/{sample.index}: sent before "
+                                    "we started, and not of the running episode")
             return
+        self.classify(sample)
+
+    def classify(self, sample: Sample) -> None:
+        """Classify one sample and publish its vote; a bad sample is logged, never fatal."""
         if sample.modality != self.config.modality:
             self.get_logger().warning(
                 f"ignoring a {sample.modality} sample on the {self.config.modality} topic")
