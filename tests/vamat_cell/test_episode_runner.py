@@ -18,6 +18,9 @@ from vamat_msgs.msg import EpisodeEvent
 SPEC = EpisodeSpec("cup:random", "cup", "random", SampleCounts(2, 3), seed=7)
 
 
+LOST_DECIDER = "the fusion node went away"
+
+
 class FakeSensing:
     """A cell whose modalities yield given samples, or fail after some."""
 
@@ -50,6 +53,8 @@ class FakeSensing:
         self.log.append(("event", event, dict(counts), message))
 
     def wait_for_decision(self, episode_id: str) -> str | None:
+        if self.decision == LOST_DECIDER:
+            raise EpisodeAbortedError(LOST_DECIDER)
         return self.decision
 
 
@@ -111,6 +116,15 @@ def test_an_episode_without_decision_is_aborted_and_a_collection_episode_ends() 
     assert collecting.run(SPEC).status == "ended"
     undecided.close()
     collecting.close()
+
+
+def test_an_episode_whose_decider_went_away_is_aborted_with_that_reason() -> None:
+    sensing = FakeSensing(decision=LOST_DECIDER)
+    runner = EpisodeRunner(sensing, concurrent_sensing=False, wait_for_decision=True, warn=print)
+    outcome = runner.run(SPEC)
+    assert (outcome.status, outcome.detail) == ("aborted", LOST_DECIDER)
+    assert events(sensing)[-1][0] == EpisodeEventKind.ABORT and events(sensing)[-1][2] == LOST_DECIDER
+    runner.close()
 
 
 class FakeFuture:

@@ -10,7 +10,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.task import Future
 
-from vamat_cell.core.decisions import DecisionBoard
+from vamat_cell.core.decisions import DECIDER_CHECK_S, DecisionBoard
 from vamat_cell.spinning import SpinningThread
 
 
@@ -57,3 +57,13 @@ def test_closing_the_decision_board_wakes_its_waiter_at_once() -> None:
     started = time.monotonic()
     assert board.wait("ep2", 60.0) is None and board.closed
     assert time.monotonic() - started < 2.0
+
+
+def test_a_decision_wait_ends_soon_after_its_decider_went_away() -> None:
+    board = DecisionBoard()
+    leaves_at = time.monotonic() + 0.3
+    started = time.monotonic()
+    assert board.wait("ep1", 60.0, gone=lambda: time.monotonic() >= leaves_at) is None
+    assert 0.3 <= time.monotonic() - started < 0.3 + 2 * DECIDER_CHECK_S
+    board.post("ep2", "wood")
+    assert board.wait("ep2", 60.0, gone=lambda: True) == "wood"  # a decision already in is kept

@@ -34,7 +34,7 @@ from vamat_cell.spinning import SpinningThread
 from vamat_common.bag_reader import BagReadError
 from vamat_common.message_definitions import resolve_message_class
 from vamat_common.nodes import declare_parameters
-from vamat_common.qos import VOTES
+from vamat_common.qos import VOTES_INPUT
 from vamat_msgs.msg import EpisodeEvent, MaterialDecision
 
 #: Exit status when the bag cannot be replayed (missing, unreadable, no wanted topic).
@@ -80,7 +80,7 @@ class BagPlayerNode(Node):
                             for topic in self.reader.playback_topics}
         self._decisions = DecisionBoard()
         self.create_subscription(MaterialDecision, "fusion/decision",
-                                 lambda msg: self._decisions.post(msg.episode_id, msg), VOTES)
+                                 lambda msg: self._decisions.post(msg.episode_id, msg), VOTES_INPUT)
         names = ", ".join(self._outputs)
         self.get_logger().info(f"replaying {names} of {self.reader.path} at rate {self.config.rate or 'max'}")
 

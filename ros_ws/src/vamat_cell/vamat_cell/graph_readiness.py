@@ -132,6 +132,12 @@ def remote_parameter(
     return parameter_value_to_python(values[0]) if values else None
 
 
+def endpoints(infos: Sequence[Any], node_name: str = "") -> frozenset[bytes]:
+    """The endpoint ids of a topic's publishers or subscriptions (``node.get_*_info_by_topic``),
+    only those of ``node_name`` when given: a respawned node's endpoints are new ones."""
+    return frozenset(bytes(i.endpoint_gid) for i in infos if not node_name or i.node_name == node_name)
+
+
 def heard_by(node: Node, topic: str, node_name: str) -> bool:
     return any(info.node_name == node_name for info in node.get_subscriptions_info_by_topic(topic))
 

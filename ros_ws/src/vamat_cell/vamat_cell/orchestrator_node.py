@@ -21,6 +21,7 @@ from __future__ import annotations
 import functools
 import sys
 import threading
+import time
 from collections.abc import Iterable, Iterator, Mapping
 from typing import Any
 
@@ -43,11 +44,11 @@ from vamat_cell.core.episode_runner import (
 from vamat_cell.core.episodes import EpisodeSpec, plan_episodes
 from vamat_cell.core.orchestrator_config import OrchestratorConfig
 from vamat_cell.core.service_calls import EpisodeAbortedError, RetryingCaller
-from vamat_cell.graph_readiness import Listeners, wait_for_listeners
+from vamat_cell.graph_readiness import Listeners, endpoints, wait_for_listeners
 from vamat_cell.spinning import SpinningThread
 from vamat_common.nodes import declare_parameters
 from vamat_common.parameters import config_from_parameters, parameter_table
-from vamat_common.qos import CELL_STREAM, SERVICES, VOTES
+from vamat_common.qos import CELL_STREAM, SERVICES, VOTES_INPUT
 from vamat_msgs.msg import EpisodeEvent, MaterialDecision, Sample
 from vamat_msgs.srv import CaptureView, ImpactProbe, ListObjects, LoadObject, PlanSampling, TactileProbe
 
@@ -100,11 +101,13 @@ class OrchestratorNode(Node):
         }
         self._decisions = DecisionBoard()
         spinning.on_stop(self._decisions.close)  # a signal's shutdown ends the wait for a decision
+        self._deciders_at_start: frozenset[bytes] = frozenset()  # the fusion nodes when the episode began
+        self._listening: dict[str, frozenset[bytes]] = {}  # the listeners' subscriptions we waited for
         self.create_subscription(
             MaterialDecision,
             "fusion/decision",
             lambda msg: self._decisions.post(msg.episode_id, msg),
-            VOTES,
+            VOTES_INPUT,
             callback_group=group,
         )
         self._waiting_episode: str | None = None  # the episode that waits for orchestrator/start_episode
@@ -130,7 +133,19 @@ class OrchestratorNode(Node):
         episodes = plan_episodes(
             object_ids, list(self.config.strategies), self.config.counts, self.config.run_seed
         )
-        deciding = self.config.wait_for_decision
+        self._wait_for_listeners()
+        outcomes: list[EpisodeOutcome] = []
+        for number, spec in enumerate(episodes, start=1):
+            if self.config.start_on_trigger:
+                self._wait_for_trigger(spec, f"episode {number}/{len(episodes)}")
+            self._wait_for_replaced_listeners()
+            self.get_logger().info(f"episode {number}/{len(episodes)}: {spec.episode_id}")
+            outcomes.append(self.runner.run(spec))
+        self.get_logger().info(run_summary(outcomes))
+        return 0
+
+    def _wait_for_listeners(self) -> None:
+        """Wait until the recorder, the fusion node and the classifiers listen (``graph_readiness``)."""
         wait_for_listeners(
             self,
             self._spinning,
@@ -138,18 +153,34 @@ class OrchestratorNode(Node):
             self._sample_pubs,
             Listeners(
                 self.config.recorder_node,
-                self.config.fusion_node if deciding else "",
+                self.config.fusion_node if self.config.wait_for_decision else "",
                 self.config.wait_for_subscribers_s,
             ),
         )
-        outcomes: list[EpisodeOutcome] = []
-        for number, spec in enumerate(episodes, start=1):
-            if self.config.start_on_trigger:
-                self._wait_for_trigger(spec, f"episode {number}/{len(episodes)}")
-            self.get_logger().info(f"episode {number}/{len(episodes)}: {spec.episode_id}")
-            outcomes.append(self.runner.run(spec))
-        self.get_logger().info(run_summary(outcomes))
-        return 0
+        self._listening = self._listener_endpoints()
+
+    def _listener_endpoints(self) -> dict[str, frozenset[bytes]]:
+        """The subscriptions to ``cell/episode`` of the recorder and the fusion node, by node."""
+        names = [self.config.recorder_node, self.config.fusion_node if self.config.wait_for_decision else ""]
+        infos = self.get_subscriptions_info_by_topic(self._episode_pub.topic_name)
+        return {name: endpoints(infos, name) for name in names if name}
+
+    def _wait_for_replaced_listeners(self) -> None:
+        """After a crash of the recorder or the fusion node, wait for the respawned one before the
+        next episode: a recorder missing would lose the episode's sensor streams and service events,
+        a fusion node missing its START its decision. The old node is awaited out of the graph
+        first (its lease), because until then its subscriptions make every topic look heard."""
+        now = self._listener_endpoints()
+        replaced = {name: old for name, old in self._listening.items() if now[name] != old}
+        if not replaced:
+            return
+        self.get_logger().warning(f"{' and '.join(replaced)} changed (a crash?): waiting for "
+                                  "the new one before the next episode")
+        deadline = time.monotonic() + self.config.wait_for_subscribers_s
+        while time.monotonic() < deadline and any(
+                old & self._listener_endpoints()[name] for name, old in replaced.items()):
+            time.sleep(0.05)
+        self._wait_for_listeners()
 
     # CellSensing: what an episode does in the graph.
 
@@ -222,12 +253,26 @@ class OrchestratorNode(Node):
     def publish_event(
         self, spec: EpisodeSpec, event: EpisodeEventKind, counts: Mapping[str, int], message: str
     ) -> None:
+        if event == EpisodeEventKind.START:
+            self._deciders_at_start = self._deciders()
         self._episode_pub.publish(conversions.episode_event(spec, int(event), counts, message, self._now()))
 
+    def _deciders(self) -> frozenset[bytes]:
+        return endpoints(self.get_publishers_info_by_topic("fusion/decision"))
+
     def wait_for_decision(self, episode_id: str) -> str | None:
-        decision = self._decisions.wait(episode_id, self.config.decision_timeout_s)
+        """Wait for the decision; raise EpisodeAbortedError once a fusion node of the episode's start
+        has left the graph (a respawned one missed the episode's votes: no decision can come)."""
+        at_start = self._deciders_at_start
+
+        def gone() -> bool:
+            return not at_start <= self._deciders()
+
+        decision = self._decisions.wait(episode_id, self.config.decision_timeout_s, gone)
         if self._decisions.closed:
             raise ExternalShutdownException()
+        if decision is None and gone():
+            raise EpisodeAbortedError("the fusion node went away before it decided (a crash?)")
         if decision is None:
             self.get_logger().warning(
                 f"no decision for {episode_id} within {self.config.decision_timeout_s} s"

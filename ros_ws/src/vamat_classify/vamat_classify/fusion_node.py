@@ -25,7 +25,7 @@ from vamat_classify.core.episode import EpisodeFuser
 from vamat_classify.core.fusion import fusion_from_payload
 from vamat_classify.latched_inputs import StartTime
 from vamat_common.nodes import spin_node
-from vamat_common.qos import CELL_STREAM_INPUT, VOTES
+from vamat_common.qos import CELL_STREAM_INPUT, VOTES, VOTES_INPUT
 from vamat_msgs.msg import EpisodeEvent, MaterialDecision, MaterialVote
 
 
@@ -67,7 +67,7 @@ class FusionNode(Node):
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self.publisher = self.create_publisher(MaterialDecision, "fusion/decision", VOTES)
         self.vote_subscriptions = [
-            self.create_subscription(MaterialVote, f"classify/{m}/votes", self.on_vote, VOTES)
+            self.create_subscription(MaterialVote, f"classify/{m}/votes", self.on_vote, VOTES_INPUT)
             for m in self.config.modalities]
         self.episode_subscription = self.create_subscription(
             EpisodeEvent, "cell/episode", self.on_episode, CELL_STREAM_INPUT)

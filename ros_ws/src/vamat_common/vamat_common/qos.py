@@ -33,8 +33,14 @@ CELL_STREAM_INPUT = QoSProfile(
     depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
 )
 
-#: classify/*/votes and fusion/decision: few messages that must not be lost, room for a whole episode.
-VOTES = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+#: classify/*/votes and fusion/decision: few messages that must not be lost, room for a whole episode;
+#: offered latched, so that a recorder respawned after a crash records those sent while it was down.
+VOTES = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                   durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+#: What the fusion node, the orchestrator and the bag player hear of them: only what is sent while
+#: they listen (a respawned fusion node cannot use the votes of episodes it did not see start).
+VOTES_INPUT = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 #: Every service of the cell, server and client side: requests wait at the server, none is dropped.
 SERVICES = QoSProfile(

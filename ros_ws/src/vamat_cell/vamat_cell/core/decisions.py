@@ -8,7 +8,11 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from typing import Any
+
+#: How often a wait for a decision looks whether the node that would send it is still there, s.
+DECIDER_CHECK_S = 0.25
 
 
 class DecisionBoard:
@@ -34,12 +38,14 @@ class DecisionBoard:
     def closed(self) -> bool:
         return self._closed
 
-    def wait(self, episode_id: str, timeout_s: float) -> Any | None:
-        """Return the episode's decision once posted, or None after ``timeout_s`` or once closed."""
+    def wait(self, episode_id: str, timeout_s: float, gone: Callable[[], bool] | None = None) -> Any | None:
+        """Return the episode's decision once posted, or None after ``timeout_s``, once closed, or
+        once ``gone()`` says the node that would decide went away (looked at every ``DECIDER_CHECK_S``)."""
         deadline = time.monotonic() + timeout_s
         with self._arrived:
             while episode_id not in self._decisions and not self._closed:
                 remaining = deadline - time.monotonic()
-                if remaining <= 0 or not self._arrived.wait(remaining):
+                if remaining <= 0 or (gone is not None and gone()):
                     return None
+                self._arrived.wait(min(remaining, DECIDER_CHECK_S) if gone is not None else remaining)
             return self._decisions.get(episode_id)

@@ -52,7 +52,8 @@ class CellSensing(Protocol):
     ) -> None: ...
 
     def wait_for_decision(self, episode_id: str) -> str | None:
-        """Return the decided material, or None when no decision came in time."""
+        """Return the decided material, or None when no decision came in time; raise
+        EpisodeAbortedError when none can come (the message says why)."""
         ...
 
 
@@ -100,10 +101,13 @@ class EpisodeRunner:
         self.sensing.publish_event(spec, EpisodeEventKind.END, counts, "")
         if not self.wait_for_decision:
             return EpisodeOutcome(spec, "ended")
-        decided = self.sensing.wait_for_decision(spec.episode_id)
+        try:
+            decided = self.sensing.wait_for_decision(spec.episode_id)
+            reason = "no fused decision came in time"
+        except EpisodeAbortedError as error:
+            decided, reason = None, str(error)
         if decided:
             return EpisodeOutcome(spec, "decided", decided)
-        reason = "no fused decision came in time"
         self._warn(f"{spec.episode_id} aborted: {reason}")
         self.sensing.publish_event(spec, EpisodeEventKind.ABORT, counts, reason)
         return EpisodeOutcome(spec, "aborted", reason)
