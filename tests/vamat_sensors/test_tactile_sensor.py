@@ -6,6 +6,7 @@ import cv2
 import numpy as np
 import pytest
 import trimesh
+from camera_test_objects import make_object
 
 from vamat_sensors.core.gel import pixel_grid
 from vamat_sensors.core.scene_object import SurfaceTexture
@@ -188,3 +189,26 @@ def test_unchecked_input_is_refused(sensor: TactileSensor, point: tuple, directi
                                     force_n: float) -> None:
     with pytest.raises(ValueError, match="finite point"):
         sensor.probe(BOX, GLAZE, np.array(point), np.array(direction), force_n, 0)
+
+
+def test_probing_another_mesh_and_back_gives_the_same_image(sensor: TactileSensor) -> None:
+    # The sensor keeps the smooth surface of the last mesh only: coming back builds it again.
+    first = probe(sensor, "edge", surface=GRAIN, seed=2)
+    built = sensor.smooth_surface(BOX)
+    sensor.probe(trimesh.creation.icosphere(radius=0.05), GRAIN, np.array([0.0, 0.0, 0.05]),
+                 np.array([0.0, 0.0, -1.0]), 5.0, 2)
+    again = probe(sensor, "edge", surface=GRAIN, seed=2)
+    assert sensor.smooth_surface(BOX) is not built  # the box's was let go for the sphere's
+    assert first.image.tobytes() == again.image.tobytes()
+
+
+def test_a_released_object_feels_the_same_and_holds_nothing_built(sensor: TactileSensor) -> None:
+    obj = make_object("box", seed=5)
+    point, direction = np.array(PLACES["face"][0]), np.array(PLACES["face"][1])
+    touched = sensor.probe(obj.mesh, obj.surface, point, direction, 5.0, 1)
+    released = obj.released()
+    assert released.mesh is not obj.mesh and len(released.mesh._cache) == 0 < len(obj.mesh._cache)
+    np.testing.assert_array_equal(released.mesh.vertices, obj.mesh.vertices)
+    np.testing.assert_array_equal(released.mesh.faces, obj.mesh.faces)
+    again = sensor.probe(released.mesh, released.surface, point, direction, 5.0, 1)
+    assert touched.image.tobytes() == again.image.tobytes()

@@ -60,7 +60,7 @@ class SceneNode(Node):
             for note in scene_object.repairs:
                 self.get_logger().warning(f"{scene_object.object_id}: mesh repaired: {note}")
 
-        self._mesh_msgs: dict[str, Mesh] = {}  # object id -> its mesh message, built on first load
+        self._mesh_msg: tuple[str, Mesh] | None = None  # the object in the cell and its mesh message
         self._object_pub = self.create_publisher(ObjectInfo, "scene/object", LATCHED)
         self._truth_pub = self.create_publisher(MaterialLabel, "scene/ground_truth", LATCHED)
         self._services = [
@@ -103,9 +103,9 @@ class SceneNode(Node):
             return (f"unknown object id {shown(object_id)}: object set '{self.config.object_set}' has "
                     f"{len(self._objects)} objects (see scene/list_objects)")
         header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self.config.frame_id)
-        if object_id not in self._mesh_msgs:
-            self._mesh_msgs[object_id] = conversions.mesh_to_msg(scene_object.mesh)
-        info = scene_conversions.object_info_msg(scene_object, header, self._mesh_msgs[object_id])
+        if self._mesh_msg is None or self._mesh_msg[0] != object_id:  # only the object in the cell's
+            self._mesh_msg = (object_id, conversions.mesh_to_msg(scene_object.mesh))
+        info = scene_conversions.object_info_msg(scene_object, header, self._mesh_msg[1])
         self._truth_pub.publish(scene_conversions.material_label_msg(scene_object, header))
         self._object_pub.publish(info)
         self.get_logger().info(f"loaded {object_id} ({scene_object.name}, {scene_object.category})")

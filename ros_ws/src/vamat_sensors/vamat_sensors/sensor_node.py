@@ -117,6 +117,8 @@ class SimulatedSensorNode(Node):
             )
         if self.current is not None and self.current.object_id == announcement.object_id:
             return  # announced again (a late-joining subscriber, a reload): nothing changes
+        if self.current is not None:  # what probing it built is freed: it is built again if it comes back
+            self.objects[self.current.object_id] = self.current.released()
         self.current = scene_object
         self.get_logger().info(f"current object: {announcement.object_id} ({announcement.name})")
         self.on_new_object(scene_object)

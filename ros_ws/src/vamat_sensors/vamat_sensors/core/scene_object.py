@@ -7,7 +7,7 @@ object up by id when ``scene/object`` announces it; what downstream nodes see of
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import trimesh
@@ -63,6 +63,12 @@ class SceneObject:
     appearance: Appearance
     surface: SurfaceTexture
     repairs: tuple[str, ...] = ()  # what was repaired in an external mesh to make it watertight
+
+    def released(self) -> SceneObject:
+        """This object with a copy of its mesh that has none of what queries built on the mesh
+        (ray-casting and proximity structures, adjacency): the original's memory is freed once
+        nothing holds it, so a node keeps that only for the object in the cell."""
+        return replace(self, mesh=self.mesh.copy(include_cache=False))
 
     @property
     def bounding_radius_m(self) -> float:

@@ -126,15 +126,14 @@ class TactileSensor:
         x, y = pixel_grid(self.config.gel)
         self._grid = np.stack([x.ravel(), y.ravel(), np.zeros(x.size)], axis=1)
         self._dome = dome_offset(self.config.gel)
-        self._surfaces: dict[int, tuple[trimesh.Trimesh, SmoothSurface]] = {}  # by id of the mesh
+        self._surface: tuple[trimesh.Trimesh, SmoothSurface] | None = None  # the last mesh probed
 
     def smooth_surface(self, mesh: trimesh.Trimesh) -> SmoothSurface:
-        """Return the smooth surface a mesh stands for, built once per mesh (the Embree scene with it)."""
-        cached = self._surfaces.get(id(mesh))
-        if cached is None or cached[0] is not mesh:
-            cached = (mesh, SmoothSurface.of(mesh))
-            self._surfaces[id(mesh)] = cached
-        return cached[1]
+        """Return the smooth surface a mesh stands for (the Embree scene with it), built once while
+        the mesh is probed: only the last mesh's is kept, so probing many objects holds one."""
+        if self._surface is None or self._surface[0] is not mesh:
+            self._surface = (mesh, SmoothSurface.of(mesh))
+        return self._surface[1]
 
     @property
     def background(self) -> np.ndarray:
