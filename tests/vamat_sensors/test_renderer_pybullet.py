@@ -112,19 +112,6 @@ def test_switching_objects_uses_the_cache_and_renders_the_same(renderer: Rendere
     assert first.depth_m.tobytes() != other.depth_m.tobytes()
 
 
-def test_a_renderer_keeping_one_object_loads_again_and_renders_the_same(renderer: Renderer) -> None:
-    # Beyond keep_loaded objects the renderer resets PyBullet: a run over many objects stays bounded.
-    box, sphere = make_object("box", seed=1), make_object("sphere", seed=2)
-    pose = look_at(np.array([0.2, -0.2, 0.2]))
-    with Renderer(renderer.config, keep_loaded=1) as small:
-        first = small.render(box, pose, 5)
-        other = small.render(sphere, pose, 5)
-        again = small.render(box, pose, 5)
-    assert first.color_rgb.tobytes() == again.color_rgb.tobytes()
-    assert first.depth_m.tobytes() == again.depth_m.tobytes()
-    assert other.color_rgb.tobytes() == renderer.render(sphere, pose, 5).color_rgb.tobytes()
-
-
 def test_an_object_prepared_ahead_renders_as_one_loaded_by_its_first_render(renderer: Renderer) -> None:
     # The camera node prepares each announced object before its first capture is asked for.
     cup, box = make_object("cup", seed=3), make_object("box", seed=4)

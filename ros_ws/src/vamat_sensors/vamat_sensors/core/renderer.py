@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import logging
 import math
-import shutil
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -147,13 +146,8 @@ class _LoadedObject:
 class Renderer:
     """Colour and depth of one object at a time, from any optical-frame pose (object frame)."""
 
-    def __init__(self, config: RendererConfig = RendererConfig(), keep_loaded: int = 8) -> None:
-        """``keep_loaded``: how many objects' shapes and textures stay in PyBullet, which cannot free
-        one: loading one more resets the simulation, so a run over many objects stays bounded."""
-        if keep_loaded < 1:
-            raise ValueError(f"keep_loaded must be at least 1, got {keep_loaded}")
+    def __init__(self, config: RendererConfig = RendererConfig()) -> None:
         self.config = config
-        self.keep_loaded = keep_loaded
         self.intrinsics = config.intrinsics
         projection = opengl_projection_matrix(self.intrinsics, config.near_m, config.far_m,
                                               TINY_RENDERER_SAMPLE_OFFSET_PX)
@@ -163,7 +157,6 @@ class Renderer:
             raise RenderError("could not start a PyBullet DIRECT client")
         self._files = tempfile.TemporaryDirectory(prefix="vamat_renderer_")
         self._loaded: dict[str, _LoadedObject] = {}
-        self._loads = 0  # objects loaded so far, to name their files
         self._body: int | None = None
         self._body_object: str | None = None
 
@@ -184,10 +177,7 @@ class Renderer:
         """Create the object's visual shape and texture once; later calls reuse them."""
         if obj.object_id in self._loaded:
             return self._loaded[obj.object_id]
-        if len(self._loaded) >= self.keep_loaded:
-            self._unload_all()
-        folder = Path(self._files.name) / f"object_{self._loads:04d}"
-        self._loads += 1
+        folder = Path(self._files.name) / f"object_{len(self._loaded):04d}"
         folder.mkdir()
         mesh_path, texture_path = folder / "mesh.obj", folder / "texture.png"
         write_textured_obj(obj.mesh, mesh_path)
@@ -204,14 +194,6 @@ class Renderer:
         self._loaded[obj.object_id] = loaded
         LOGGER.debug("loaded %s into renderer (%d faces)", obj.object_id, len(obj.mesh.faces))
         return loaded
-
-    def _unload_all(self) -> None:
-        """Free every shape, texture and body (PyBullet frees them only all at once) and their files."""
-        pybullet.resetSimulation(physicsClientId=self._client)
-        self._loaded.clear()
-        self._body, self._body_object = None, None
-        for folder in Path(self._files.name).iterdir():
-            shutil.rmtree(folder)
 
     def prepare(self, obj: SceneObject) -> None:
         """Make ``obj`` the only body in the scene now, so that its first render does not load it."""
