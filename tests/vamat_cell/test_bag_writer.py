@@ -275,7 +275,7 @@ def test_an_existing_bag_directory_is_never_overwritten(tmp_path: Path) -> None:
     assert (tmp_path / "run" / "keep.txt").read_text() == "earlier run"
 
 
-def test_an_unclosed_bag_reads_up_to_the_last_flush(tmp_path: Path) -> None:
+def test_an_unclosed_bag_reads_up_to_the_last_flush(tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
     String = STORE.types["std_msgs/msg/String"]  # noqa: N806 (a message class)
     writer = BagWriter(tmp_path / "crashed", BagWriterConfig(chunk_size=1 << 20, flush_interval_s=3600))
     channel = writer.add_topic("/chatter", "std_msgs/msg/String")
@@ -289,6 +289,7 @@ def test_an_unclosed_bag_reads_up_to_the_last_flush(tmp_path: Path) -> None:
         assert not reader.complete
         assert [m.message.data for m in reader.messages()] == [f"kept {index}" for index in range(5)]
     assert not (tmp_path / "crashed" / "metadata.yaml").exists()
+    assert "ends in an incomplete record (EndOfFile)" in caplog.text  # why, also where mcap says nothing
 
 
 def test_writing_flushes_once_the_flush_interval_has_passed(tmp_path: Path) -> None:

@@ -94,6 +94,11 @@ def _renamed(value: Any, names: dict[str, str]) -> Any:
     return value
 
 
+def described(error: BaseException) -> str:
+    """An error's message, or its type where it has none (mcap's EndOfFile has none)."""
+    return str(error) or type(error).__name__
+
+
 class McapFile:
     """One MCAP file of a bag, open: its summary when it was closed, else None."""
 
@@ -106,7 +111,8 @@ class McapFile:
             try:
                 self.summary = self.reader.get_summary()
             except (McapError, ValueError, EOFError) as error:
-                logger.warning("%s was not closed (%s); reading up to its last complete chunk", path, error)
+                logger.warning("%s was not closed (%s); reading up to its last complete chunk",
+                               path, described(error))
                 self.summary = None
         except BaseException:
             self.stream.close()
@@ -132,7 +138,7 @@ class McapFile:
         try:
             yield from NonSeekingReader(self.stream).iter_messages(topics=topics, log_time_order=False)
         except (McapError, EOFError) as error:
-            logger.warning("%s ends in an incomplete record: %s", self.path, error)
+            logger.warning("%s ends in an incomplete record (%s)", self.path, described(error))
 
 
 class BagReader:
