@@ -124,7 +124,7 @@ def test_a_mesh_that_cannot_be_closed_is_rejected(tmp_path: Path) -> None:
 @pytest.mark.parametrize(("fields", "message"), [
     ({"material": "glass"}, "unknown material"),
     ({"scale": 100.0}, "check 'scale'"),
-    ({"material": None}, "'material' must be a str"),
+    ({"material": None}, "'material' must be a string"),
     ({"scale": [1.0, 2.0]}, "'scale' must be a number or"),
     ({"scale": 0}, "must not be zero"),
     ({"rotate_deg": "up"}, "'rotate_deg' must be a number or"),
@@ -142,9 +142,9 @@ def test_bad_entries_fail_clearly(tmp_path: Path, fields: dict, message: str) ->
     ("objects: {mesh: x}\n", "must be a list"),
     ("generated: [1]\n", "must be a mapping"),
     ("{unclosed", "cannot read manifest"),
-    ("seed: abc\nobjects: []\n", "'seed' must be a int, got 'abc'"),
+    ("seed: abc\nobjects: []\n", "'seed' must be an integer, got 'abc'"),
     ("texture_size: 0\nobjects: []\n", "'texture_size' must be positive"),
-    ("texture_size: 1.5\nobjects: []\n", "'texture_size' must be a int"),
+    ("texture_size: 1.5\nobjects: []\n", "'texture_size' must be an integer"),
 ])
 def test_bad_manifests_fail_clearly(tmp_path: Path, document: str, message: str) -> None:
     path = tmp_path / "bad.yaml"

@@ -167,10 +167,14 @@ def load_external_mesh(path: Path) -> tuple[trimesh.Trimesh, tuple[str, ...]]:
     raise ObjectSetError(f"{path}: no usable mesh: " + "; ".join(failures))
 
 
+#: How a manifest error names the type a key wants.
+KIND_NAMES = {int: "an integer", str: "a string"}
+
+
 def _field(entry: dict[str, Any], key: str, kind: type, where: str, default: Any = None) -> Any:
     value = entry.get(key, default)
     if value is None or not isinstance(value, kind):
-        raise ObjectSetError(f"{where}: '{key}' must be a {kind.__name__}, got {value!r}")
+        raise ObjectSetError(f"{where}: '{key}' must be {KIND_NAMES[kind]}, got {value!r}")
     return value
 
 
