@@ -6,13 +6,14 @@ object set of VAMAT_SOAK_OBJECTS objects (default 100) with both strategies: 200
 process group), open file descriptors and threads are read from /proc. Afterwards the bag gives
 each episode's duration (START to END) and each service's time per request (its service events),
 and the counts: every sample an END counted must be recorded, with one vote per modality, and
-every capture and probe answered with success (answers less the refusals the orchestrator
-warns of; the events carry no content) must have its sensor message recorded.
+every capture and probe answered with success (answers less the refusals each server logs; the
+events carry no content) must have its sensor message recorded.
 
 Pass: after the warm-up (the first SOAK_WARMUP episodes: models, caches, first visits) no
 node's memory, file or thread count grows by more than 10 %, episode time does not grow
-(the last fifth's median within 10 % of the first fifth's after the warm-up) and nothing is
-dropped. Curves: runs/benchmarks/cell_soak.png; numbers: runs/benchmarks/cell_soak.json.
+(per strategy, whose episodes take about 2 s and 0.2 s: the median of the last fifth of its
+episodes within 10 % of the first fifth's after the warm-up) and nothing is dropped. Curves:
+runs/benchmarks/cell_soak.png; numbers: runs/benchmarks/cell_soak.json.
 
     python3 scripts/run_tests.py --benchmarks -k cell_soak
     VAMAT_SOAK_OBJECTS=10 python3 scripts/run_tests.py --benchmarks -k cell_soak   # 20 episodes
@@ -114,7 +115,13 @@ def server_times(events: list) -> list[float]:
     return times
 
 
-def plot(samples: list[dict], durations: list[float], path: Path) -> None:
+def fifths(durations: list[float]) -> tuple[float, float]:
+    """The median episode time of the first and of the last fifth of ``durations``."""
+    fifth = max(1, len(durations) // 5)
+    return statistics.median(durations[:fifth]), statistics.median(durations[-fifth:])
+
+
+def plot(samples: list[dict], durations: dict[str, list[float]], path: Path) -> None:
     figure, axes = plt.subplots(2, 2, figsize=(13, 8))
     by_node: dict[str, list[dict]] = defaultdict(list)
     for sample in samples:
@@ -127,12 +134,13 @@ def plot(samples: list[dict], durations: list[float], path: Path) -> None:
         axis.axvline(SOAK_WARMUP, color="grey", linestyle=":")
         axis.set(xlabel="episode", ylabel=label)
     axes[0, 0].legend(fontsize=7, ncol=2)
-    axes[1, 1].plot(range(1, len(durations) + 1), durations, ".", markersize=3, label="episode")
-    window = [statistics.median(durations[max(0, i - 9):i + 1]) for i in range(len(durations))]
-    axes[1, 1].plot(range(1, len(durations) + 1), window, label="median of the last 10")
+    for strategy, (numbers, times) in sorted(durations.items()):
+        window = [statistics.median(times[max(0, i - 9):i + 1]) for i in range(len(times))]
+        line, = axes[1, 1].plot(numbers, times, ".", markersize=3, label=f"{strategy} episode")
+        axes[1, 1].plot(numbers, window, color=line.get_color(), label=f"{strategy}: median of its last 10")
     axes[1, 1].set(xlabel="episode", ylabel="episode time, s")
     axes[1, 1].legend(fontsize=8)
-    figure.suptitle(f"{len(durations)} episodes in one cell")
+    figure.suptitle(f"{sum(len(times) for _, times in durations.values())} episodes in one cell")
     figure.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=80)
@@ -159,12 +167,14 @@ def test_a_long_run_holds_memory_files_threads_and_latency_and_drops_nothing(tin
 
     contents = read_bag(cwd / "bags" / "soak")
     ids = contents.episode_ids()
-    durations = []
+    durations: dict[str, tuple[list[int], list[float]]] = defaultdict(lambda: ([], []))  # by strategy
     missing = 0
-    for episode_id in ids:
+    for number, episode_id in enumerate(ids, start=1):
         events = contents.events_of(episode_id)
         stamps = [e.header.stamp.sec + e.header.stamp.nanosec * 1e-9 for e in events]
-        durations.append(stamps[-1] - stamps[0])
+        numbers, times = durations[episode_id.rsplit(":", 1)[1]]
+        numbers.append(number)
+        times.append(stamps[-1] - stamps[0])
         counted = {m: int(getattr(events[-1], f"n_{m}")) for m in ("vision", "touch", "audio")}
         for modality, expected in counted.items():
             recorded = sum(1 for s in contents.samples.get(modality, []) if s.episode_id == episode_id)
@@ -176,16 +186,16 @@ def test_a_long_run_holds_memory_files_threads_and_latency_and_drops_nothing(tin
     with BagReader(cwd / "bags" / "soak") as reader:
         recorded = {topic: sum(1 for _ in reader.raw_messages([topic])) for topic in SENSOR_TOPICS.values()}
     output = run.output()
-    refused = {service: len(re.findall(rf"(attempt \d+/\d+: {service}:|queued {service} request:)", output))
-               for service in SENSOR_TOPICS}  # the orchestrator warns of each answer that was not a success
+    refusal = r"\]: (request refused|.* failed unexpectedly)"  # as each server logs them
+    refused = {service: len(re.findall(re.escape(f"[{service.split('/')[0]}") + refusal, output))
+               for service in SENSOR_TOPICS}
     dropped = {service: answered[service] - refused[service] - recorded[topic]
                for service, topic in SENSOR_TOPICS.items()}
 
     path = REPO / "runs" / "benchmarks" / "cell_soak.png"
     plot(samples, durations, path)
-    fifth = max(1, (len(durations) - SOAK_WARMUP) // 5)
-    early = statistics.median(durations[SOAK_WARMUP:SOAK_WARMUP + fifth])
-    late = statistics.median(durations[-fifth:])
+    latency = {strategy: fifths([t for n, t in zip(numbers, times, strict=True) if n > SOAK_WARMUP])
+               for strategy, (numbers, times) in sorted(durations.items())}
     by_node: dict[str, list[dict]] = defaultdict(list)
     for sample in samples:
         if sample["episode"] > SOAK_WARMUP:
@@ -193,8 +203,9 @@ def test_a_long_run_holds_memory_files_threads_and_latency_and_drops_nothing(tin
     growths = {node: {key: growth([row[key] for row in rows]) for key in ("rss_mb", "files", "threads")}
                for node, rows in sorted(by_node.items())}
     services = {service: server_times(contents.services.get(service, [])) for service in SENSOR_TOPICS}
-    print(f"\n{len(ids)} episodes; episode time median {statistics.median(durations):.2f} s; after the "
-          f"warm-up first fifth {early:.2f} s, last fifth {late:.2f} s (ratio {late / early:.2f})")
+    print(f"\n{len(ids)} episodes; after the warm-up, median episode time of the first and the last fifth:")
+    for strategy, (early, late) in latency.items():
+        print(f"  {strategy:10s} {early:.3f} s, {late:.3f} s (ratio {late / early:.2f})")
     for node, grown in growths.items():
         first = by_node[node][0]
         print(f"  {node:18s} {first['rss_mb']:7.0f} MB {first['files']:4d} files {first['threads']:3d} "
@@ -208,10 +219,11 @@ def test_a_long_run_holds_memory_files_threads_and_latency_and_drops_nothing(tin
               f"recorded {recorded[SENSOR_TOPICS[service]]}")
     print(f"  samples or votes missing: {missing}; sensor messages dropped: {dropped}; curves: {path}")
     (path.with_suffix(".json")).write_text(json.dumps(
-        {"episodes": len(ids), "durations_s": durations, "samples": samples, "growth": growths,
-         "dropped": dropped, "missing": missing}, indent=1))
+        {"episodes": len(ids), "durations_s": durations, "latency_s": latency, "samples": samples,
+         "growth": growths, "dropped": dropped, "missing": missing}, indent=1))
     assert len(ids) == 2 * OBJECTS
     assert missing == 0 and not any(dropped.values()), (missing, dropped)
-    assert late <= early * (1 + GROWTH_LIMIT), (early, late)
+    for strategy, (early, late) in latency.items():
+        assert late <= early * (1 + GROWTH_LIMIT), (strategy, early, late)
     for node, grown in growths.items():
         assert max(grown.values()) <= GROWTH_LIMIT, (node, grown)
