@@ -1,6 +1,6 @@
 """Every node of the cell but the orchestrator SIGKILLed while an episode senses: what survives.
 
-The whole cell runs with tiny models (``tiny_cell``, conftest.py), classifiers and fusion
+The whole cell runs with tiny models (``tiny_cell``, cell_fixtures.py), classifiers and fusion
 included. Then, for each victim, the installed cell.yaml explores two
 objects with both strategies (four episodes, 2 views and 2 points each) and the victim is
 killed while the second episode senses. Recorded per fault: the run's exit code, whether the
@@ -32,6 +32,7 @@ from rosbags.rosbag2 import Reader
 
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "tests" / "vamat_cell"))
+from cell_fixtures import tiny_cell  # noqa: E402, F401 (the fixture the test takes)
 from cell_runs import CellRun, episode_settings, read_bag  # noqa: E402
 from test_cell_end_to_end import RUN_TIMEOUT_S  # noqa: E402
 
@@ -143,7 +144,7 @@ def run_fault(cwd: Path, config: Path, settings: list[str], victim: str) -> Faul
         leftovers=sum(len(pids) for pids in run.leftover_processes().values()))
 
 
-def test_the_cell_survives_the_crash_of_any_node_but_the_orchestrator(tiny_cell) -> None:
+def test_the_cell_survives_the_crash_of_any_node_but_the_orchestrator(tiny_cell) -> None:  # noqa: F811
     cwd, config, settings = tiny_cell
     results = []
     for victim in victims():

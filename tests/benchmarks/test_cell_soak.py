@@ -42,6 +42,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "tests" / "vamat_cell"))
+from cell_fixtures import tiny_cell  # noqa: E402, F401 (the fixture the test takes)
 from cell_runs import CellRun, episode_settings, read_bag  # noqa: E402
 
 from vamat_cell.collection import SIMULATORS  # noqa: E402
@@ -147,7 +148,7 @@ def plot(samples: list[dict], durations: dict[str, list[float]], path: Path) -> 
     plt.close(figure)
 
 
-def test_a_long_run_holds_memory_files_threads_and_latency_and_drops_nothing(tiny_cell) -> None:
+def test_a_long_run_holds_memory_files_threads_and_latency_and_drops_nothing(tiny_cell) -> None:  # noqa: F811
     cwd, config, settings = tiny_cell
     manifest = soak_manifest(cwd / "soak.yaml")
     objects = sorted(load_object_set(manifest))  # generated into the mesh cache before the nodes load it

@@ -1,4 +1,4 @@
-"""Fixtures of the benchmarks that run the whole cell."""
+"""The fixture of the benchmarks that run the whole cell: tiny models in the installed cell."""
 
 from __future__ import annotations
 
