@@ -14,6 +14,7 @@ copy of every payload (69 of the 182 MB that the episode benchmark's 12 episodes
 
 from __future__ import annotations
 
+import gc
 import traceback
 from collections.abc import Callable
 from typing import Any
@@ -119,6 +120,8 @@ class SimulatedSensorNode(Node):
             return  # announced again (a late-joining subscriber, a reload): nothing changes
         if self.current is not None:  # what probing it built is freed: it is built again if it comes back
             self.objects[self.current.object_id] = self.current.released()
+            self.current = None
+            gc.collect()  # trimesh's caches hold the mesh in cycles, which numpy's arrays never trigger
         self.current = scene_object
         self.get_logger().info(f"current object: {announcement.object_id} ({announcement.name})")
         self.on_new_object(scene_object)
