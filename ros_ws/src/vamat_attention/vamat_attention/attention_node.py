@@ -36,7 +36,7 @@ from vamat_attention.core.planner import (
 from vamat_common import conversions as common_conversions
 from vamat_common.announcements import read_object_mesh, wrong_object
 from vamat_common.conversions import ConversionError
-from vamat_common.nodes import declare_parameters, spin_node
+from vamat_common.nodes import declare_parameters, release_memory, spin_node
 from vamat_common.parameters import config_from_parameters, described, parameter_table
 from vamat_common.qos import LATCHED, SERVICES
 from vamat_msgs.msg import InterestPoints, ObjectInfo, Viewpoints
@@ -102,6 +102,9 @@ class AttentionNode(Node):
                 np.array_equal(self._object[1].vertices, mesh.vertices)
                 and np.array_equal(self._object[1].faces, mesh.faces)):
             return  # announced again: keep the mesh, and what the planner cached for it
+        if self._object is not None:
+            self._object = None
+            release_memory()
         self._object = (announcement.object_id, mesh)
         self.get_logger().info(f"current object: {announcement.object_id} ({len(mesh.faces)} faces)")
 

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import gc
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -18,6 +21,28 @@ INTROSPECTION = {
     "contents": ServiceIntrospectionState.CONTENTS,
     "off": ServiceIntrospectionState.OFF,
 }
+
+
+def _malloc_trim() -> Callable[[int], int] | None:
+    """glibc's ``malloc_trim``, or None where the C library has none."""
+    library = ctypes.util.find_library("c")
+    return getattr(ctypes.CDLL(library), "malloc_trim", None) if library else None
+
+
+MALLOC_TRIM = _malloc_trim()
+
+
+def release_memory() -> None:
+    """Free what the previous object left behind, when a node moves on to the next.
+
+    trimesh's caches hold a mesh in reference cycles that only a full collection frees (numpy's
+    arrays never trigger one), and glibc keeps freed heap pages for reuse, so that a node's
+    memory would stay at the peak of the largest object it has seen; ``malloc_trim`` gives
+    them back.
+    """
+    gc.collect()
+    if MALLOC_TRIM is not None:
+        MALLOC_TRIM(0)
 
 
 def declare_parameters(

@@ -14,7 +14,6 @@ copy of every payload (69 of the 182 MB that the episode benchmark's 12 episodes
 
 from __future__ import annotations
 
-import gc
 import traceback
 from collections.abc import Callable
 from typing import Any
@@ -25,7 +24,7 @@ from rclpy.service import Service
 
 from vamat_common.announcements import read_announcement, wrong_object
 from vamat_common.conversions import ConversionError
-from vamat_common.nodes import INTROSPECTION, declare_parameters
+from vamat_common.nodes import INTROSPECTION, declare_parameters, release_memory
 from vamat_common.qos import LATCHED, SERVICES
 from vamat_msgs.msg import ObjectInfo
 from vamat_sensors.core.object_library import load_object_set
@@ -121,7 +120,7 @@ class SimulatedSensorNode(Node):
         if self.current is not None:  # what probing it built is freed: it is built again if it comes back
             self.objects[self.current.object_id] = self.current.released()
             self.current = None
-            gc.collect()  # trimesh's caches hold the mesh in cycles, which numpy's arrays never trigger
+            release_memory()
         self.current = scene_object
         self.get_logger().info(f"current object: {announcement.object_id} ({announcement.name})")
         self.on_new_object(scene_object)

@@ -1,9 +1,12 @@
 """Render a SceneObject's colour and metric depth with PyBullet's TinyRenderer (CPU, no GUI).
 
 One renderer owns one PyBullet DIRECT client; the client id is passed to every call, so several
-renderers live side by side in one process. Each object is loaded once (a temporary OBJ with
-texture coordinates plus its texture) and cached by object id; only the object being rendered
-is in the scene. Lighting is drawn per capture from a seed, as ObjectFolder varied its light:
+renderers live side by side in one process. The scene holds one object at a time (a temporary
+OBJ with texture coordinates plus its texture): a new object resets the simulation, and
+PyBullet's file cache is off, since with it every OBJ ever loaded stays in memory (about
+0.4 MB per object, measured over 60 objects) however the scene is reset.
+
+Lighting is drawn per capture from a seed, as ObjectFolder varied its light:
 one white light from a random direction of the hemisphere facing the camera.
 """
 
@@ -134,15 +137,6 @@ def write_textured_obj(mesh: trimesh.Trimesh, path: Path) -> None:
     path.write_text("\n".join(lines) + "\n")
 
 
-@dataclass(frozen=True)
-class _LoadedObject:
-    """PyBullet handles of an object loaded into a renderer's client."""
-
-    visual_shape: int  # createVisualShape id
-    texture: int  # loadTexture id
-    rgba: tuple[float, float, float, float]  # base colour multiplying the texture
-
-
 class Renderer:
     """Colour and depth of one object at a time, from any optical-frame pose (object frame)."""
 
@@ -156,9 +150,8 @@ class Renderer:
         if self._client < 0:
             raise RenderError("could not start a PyBullet DIRECT client")
         self._files = tempfile.TemporaryDirectory(prefix="vamat_renderer_")
-        self._loaded: dict[str, _LoadedObject] = {}
-        self._body: int | None = None
-        self._body_object: str | None = None
+        self._shown: str | None = None  # id of the object in the scene
+        self._reset()
 
     def __enter__(self) -> Renderer:
         return self
@@ -173,12 +166,22 @@ class Renderer:
             self._client = -1
         self._files.cleanup()
 
-    def _load(self, obj: SceneObject) -> _LoadedObject:
-        """Create the object's visual shape and texture once; later calls reuse them."""
-        if obj.object_id in self._loaded:
-            return self._loaded[obj.object_id]
-        folder = Path(self._files.name) / f"object_{len(self._loaded):04d}"
-        folder.mkdir()
+    def _reset(self) -> None:
+        """Empty the scene; PyBullet frees the meshes only with its file cache off."""
+        pybullet.resetSimulation(physicsClientId=self._client)
+        pybullet.setPhysicsEngineParameter(enableFileCaching=0, physicsClientId=self._client)
+        self._shown = None
+
+    def prepare(self, obj: SceneObject) -> None:
+        """Make ``obj`` the only body in the scene now, so that its first render does not load it."""
+        self._show(obj)
+
+    def _show(self, obj: SceneObject) -> None:
+        """Make ``obj`` the only body in the scene, at the origin of the world (= object frame)."""
+        if self._shown == obj.object_id:
+            return
+        self._reset()
+        folder = Path(self._files.name)
         mesh_path, texture_path = folder / "mesh.obj", folder / "texture.png"
         write_textured_obj(obj.mesh, mesh_path)
         texture = np.ascontiguousarray(obj.appearance.texture_rgb, dtype=np.uint8)
@@ -189,31 +192,15 @@ class Renderer:
         texture_id = pybullet.loadTexture(str(texture_path), physicsClientId=self._client)
         if visual < 0 or texture_id < 0:
             raise RenderError(f"PyBullet could not load the mesh or texture of {obj.object_id}")
-        red, green, blue = (float(c) for c in obj.appearance.base_color_rgb)
-        loaded = _LoadedObject(visual, texture_id, (red, green, blue, 1.0))
-        self._loaded[obj.object_id] = loaded
-        LOGGER.debug("loaded %s into renderer (%d faces)", obj.object_id, len(obj.mesh.faces))
-        return loaded
-
-    def prepare(self, obj: SceneObject) -> None:
-        """Make ``obj`` the only body in the scene now, so that its first render does not load it."""
-        self._show(obj)
-
-    def _show(self, obj: SceneObject) -> None:
-        """Make ``obj`` the only body in the scene, at the origin of the world (= object frame)."""
-        if self._body_object == obj.object_id:
-            return
-        loaded = self._load(obj)
-        if self._body is not None:
-            pybullet.removeBody(self._body, physicsClientId=self._client)
-            self._body, self._body_object = None, None
-        body = pybullet.createMultiBody(baseMass=0.0, baseVisualShapeIndex=loaded.visual_shape,
+        body = pybullet.createMultiBody(baseMass=0.0, baseVisualShapeIndex=visual,
                                         physicsClientId=self._client)
         if body < 0:
             raise RenderError(f"PyBullet could not create a body for {obj.object_id}")
-        pybullet.changeVisualShape(body, -1, textureUniqueId=loaded.texture, rgbaColor=loaded.rgba,
+        red, green, blue = (float(c) for c in obj.appearance.base_color_rgb)
+        pybullet.changeVisualShape(body, -1, textureUniqueId=texture_id, rgbaColor=[red, green, blue, 1.0],
                                    physicsClientId=self._client)
-        self._body, self._body_object = body, obj.object_id
+        self._shown = obj.object_id
+        LOGGER.debug("loaded %s into the renderer (%d faces)", obj.object_id, len(obj.mesh.faces))
 
     def render(self, obj: SceneObject, camera_pose: np.ndarray, seed: int) -> RenderedView:
         """Render ``obj`` from ``camera_pose`` (optical frame in object frame) lit as ``seed`` says.
