@@ -20,7 +20,7 @@ IMPORT_KEYS = {
     "numpy": "python3-numpy", "scipy": "python3-scipy", "cv2": "python3-opencv", "trimesh": "python3-trimesh",
     "torch": "python3-torch", "torchvision": "python3-torchvision", "sklearn": "python3-sklearn",
     "matplotlib": "python3-matplotlib", "yaml": "python3-yaml", "tqdm": "python3-tqdm",
-    "shapely": "python3-shapely", "threadpoolctl": "python3-threadpoolctl",
+    "shapely": "python3-shapely", "threadpoolctl": "python3-threadpoolctl", "skimage": "python3-skimage",
 }
 
 

@@ -13,7 +13,6 @@ from vamat_sensors.core.object_library import (
     load_object_set,
     resolve_object_set,
 )
-from vamat_sensors.core.object_manifest import repair_mesh
 
 
 def write_manifest(directory: Path, document: dict) -> Path:
@@ -38,7 +37,7 @@ def test_pybullet_examples_load_as_metric_volumes() -> None:
         assert obj.mesh.is_watertight and obj.mesh.is_volume
         assert 0.05 <= obj.mesh.extents.max() <= 0.2
         np.testing.assert_allclose(obj.mesh.bounds.mean(axis=0), 0.0, atol=1e-9)
-    assert "collision mesh" in objects["pybullet_mug"].repairs[0]  # its visual mesh is open
+    assert objects["pybullet_mug"].repairs[0].startswith("filled holes")  # its visual mesh has a hole
     assert any("merged" in note for note in objects["pybullet_duck"].repairs)
     assert objects["pybullet_duck"].mesh.extents[2] < objects["pybullet_duck"].mesh.extents[0]
     assert objects["pybullet_mug"].material == "ceramic" and objects["pybullet_duck"].category == "toy"
@@ -82,20 +81,6 @@ def test_external_objects_are_seeded(tmp_path: Path) -> None:
     assert np.array_equal(first.appearance.texture_rgb, second.appearance.texture_rgb)
 
 
-def test_an_open_mesh_with_small_holes_is_repaired() -> None:
-    sphere = trimesh.creation.icosphere(subdivisions=2)
-    holed = trimesh.Trimesh(sphere.vertices, sphere.faces[2:], process=False)
-    repaired, notes = repair_mesh(holed, "holed")
-    assert repaired.is_watertight and any("filled holes" in note for note in notes)
-
-
-def test_inverted_normals_are_flipped() -> None:
-    box = trimesh.creation.box()
-    inverted = trimesh.Trimesh(box.vertices, box.faces[:, ::-1], process=False)
-    repaired, notes = repair_mesh(inverted, "inverted")
-    assert repaired.volume > 0 and any("flipped" in note for note in notes)
-
-
 @pytest.mark.parametrize(("make", "message"), [
     (lambda d: "missing.obj", "no such mesh file"),
     (lambda d: (d / "junk.obj").write_text("this is not\nan obj file\n") and "junk.obj", "no triangles"),
@@ -113,17 +98,46 @@ def test_broken_files_fail_clearly(tmp_path: Path, make, message: str) -> None:
         load_object_set(path)
 
 
-def test_a_mesh_that_cannot_be_closed_is_rejected(tmp_path: Path) -> None:
+def test_a_mesh_that_cannot_be_closed_is_rejected_with_its_defects(tmp_path: Path) -> None:
     sphere = trimesh.creation.icosphere(subdivisions=3)
     bowl = sphere.submesh([np.flatnonzero(sphere.triangles_center[:, 2] < 0.3)], append=True)
     bowl.export(tmp_path / "open.ply")
-    with pytest.raises(ObjectSetError, match="cannot be repaired"):
+    with pytest.raises(ObjectSetError, match=r"open.ply: cannot be made a closed solid: \d+ open edges"):
         load_object_set(one_object(tmp_path, "open.ply"))
+
+
+def test_a_repaired_mesh_keeps_its_notes(tmp_path: Path) -> None:
+    sphere = trimesh.creation.icosphere(subdivisions=3, radius=0.05)
+    kept = np.flatnonzero(sphere.triangles_center[:, 2] < 0.0485)  # a scan missing the top of a ball
+    sphere.submesh([kept], append=True).export(tmp_path / "holed.stl")
+    holed = load_object_set(one_object(tmp_path, "holed.stl"))["t_holed"]
+    assert holed.mesh.is_volume and any(note.startswith("filled holes") for note in holed.repairs)
+
+
+def test_size_m_scales_the_longest_extent(tmp_path: Path) -> None:
+    trimesh.creation.box([10.0, 20.0, 40.0]).export(tmp_path / "brick.stl")
+    brick = load_object_set(one_object(tmp_path, "brick.stl", size_m=0.12, rotate_deg=[90, 0, 0]))["t_brick"]
+    np.testing.assert_allclose(brick.mesh.extents, [0.03, 0.12, 0.06], atol=1e-9)
+
+
+@pytest.mark.parametrize(("extent", "hint"), [
+    (120.0, r"looks like millimetres \(scale: 0.001\) or centimetres \(scale: 0.01\)"),
+    (30.0, r"looks like millimetres \(scale: 0.001\) or centimetres \(scale: 0.01\) or inches"),
+    (1e5, r"\(meshes are in metres\): give 'scale', or 'size_m'"),
+])
+def test_an_implausible_size_names_the_units_it_looks_drawn_in(tmp_path: Path, extent: float,
+                                                                hint: str) -> None:
+    trimesh.creation.box([extent] * 3).export(tmp_path / "cube.stl")
+    with pytest.raises(ObjectSetError, match=hint):
+        load_object_set(one_object(tmp_path, "cube.stl"))
 
 
 @pytest.mark.parametrize(("fields", "message"), [
     ({"material": "glass"}, "unknown material"),
-    ({"scale": 100.0}, "check 'scale'"),
+    ({"scale": 100.0}, "10 m across after scaling"),
+    ({"scale": 1.0, "size_m": 0.1}, "give 'scale' or 'size_m', not both"),
+    ({"size_m": -1}, "'size_m' .* must be a positive number"),
+    ({"size_m": "big"}, "'size_m' .* must be a positive number"),
     ({"material": None}, "'material' must be a string"),
     ({"scale": [1.0, 2.0]}, "'scale' must be a number or"),
     ({"scale": 0}, "must not be zero"),

@@ -19,6 +19,7 @@
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-trimesh</exec_depend>
   <exec_depend>python3-shapely</exec_depend>
+  <exec_depend>python3-skimage</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-threadpoolctl</exec_depend>
   <!-- pip-only, pinned in requirements/python.txt: pybullet -->

@@ -10,6 +10,7 @@ A manifest::
       - mesh: package://pybullet_data/objects/mug.urdf   # OBJ, STL, PLY, GLB or a URDF
         material: ceramic
         scale: 1.0                # or [sx, sy, sz]; applied after a URDF's own mesh scale
+        # size_m: 0.12            # or the longest extent in metres, instead of 'scale'
         rotate_deg: [90, 0, 0]    # optional, xyz Euler angles, to make z point up
         category: mug             # optional, default: the file name
         name: red mug             # optional, default: the file name
@@ -17,9 +18,10 @@ A manifest::
 
 Paths are relative to the manifest; ``package://<name>/...`` resolves ``pybullet_data`` and ROS
 packages. A URDF contributes its visual mesh, or its collision mesh if the visual one cannot be
-made watertight. Meshes that are not watertight are repaired when possible (logged and kept in
-``SceneObject.repairs``); any file that is missing, unreadable, not repairable or of an
-implausible size raises :class:`ObjectSetError` naming the file and the reason.
+repaired. Every mesh is made one closed, outward solid (mesh_repair: holes, seams, winding,
+overlapping or touching pieces; what was done is logged and kept in ``SceneObject.repairs``);
+any file that is missing, unreadable, not repairable or of an implausible size raises
+:class:`ObjectSetError` naming the file and the reason (for a size, the units it looks drawn in).
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ import trimesh
 import yaml
 
 from vamat_sensors.core.materials import draw_material_model
+from vamat_sensors.core.mesh_repair import MeshRepairError, repair_mesh
 from vamat_sensors.core.object_generator import GeneratedSetSpec, MeshCache, counts_in_shares, generate_set
 from vamat_sensors.core.scene_object import MATERIALS, SceneObject
 
@@ -75,44 +78,15 @@ def package_dir(package: str) -> Path:
         raise ObjectSetError(f"package://{package}: no such package") from error
 
 
-def open_edge_count(mesh: trimesh.Trimesh) -> int:
-    """Count edges used by only one face (holes in the surface)."""
-    return len(trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1))
-
-
-def repair_mesh(mesh: trimesh.Trimesh, source: str) -> tuple[trimesh.Trimesh, tuple[str, ...]]:
-    """Make a mesh a closed, outward-oriented volume; return it and what was done.
-
-    Raises ObjectSetError when it stays open after merging vertices and filling holes.
-    """
-    mesh = trimesh.Trimesh(vertices=mesh.vertices, faces=mesh.faces, process=False)
-    if len(mesh.faces) == 0:
-        raise ObjectSetError(f"{source}: the file holds no triangles")
-    repairs: list[str] = []
-    if not mesh.is_watertight:
-        mesh.merge_vertices(merge_tex=True, merge_norm=True)
-        mesh.update_faces(mesh.nondegenerate_faces())
-        mesh.update_faces(mesh.unique_faces())
-        if mesh.is_watertight:
-            repairs.append("merged duplicate vertices (texture/normal seams)")
-    if not mesh.is_watertight:
-        before = open_edge_count(mesh)
-        trimesh.repair.fill_holes(mesh)
-        if not mesh.is_watertight:
-            raise ObjectSetError(f"{source}: mesh is not watertight and cannot be repaired "
-                                 f"({open_edge_count(mesh)} open edges remain of {before})")
-        repairs.append(f"filled holes ({before} open edges)")
-    if not mesh.is_winding_consistent:
-        trimesh.repair.fix_winding(mesh)
-        repairs.append("made face winding consistent")
-    if mesh.volume < 0:
-        mesh.invert()
-        repairs.append("flipped inward-facing normals")
-    if not mesh.is_volume:
-        raise ObjectSetError(f"{source}: mesh is closed but not a valid volume (self-intersecting?)")
+def repaired(mesh: trimesh.Trimesh, source: str) -> tuple[trimesh.Trimesh, tuple[str, ...]]:
+    """Make a loaded mesh a closed solid (mesh_repair), logging every note and naming the file on failure."""
+    try:
+        mesh, repairs = repair_mesh(mesh)
+    except MeshRepairError as error:
+        raise ObjectSetError(f"{source}: {error}") from None
     for note in repairs:
         LOG.warning("%s: %s", source, note)
-    return mesh, tuple(repairs)
+    return mesh, repairs
 
 
 def load_mesh_file(path: Path) -> trimesh.Trimesh:
@@ -150,13 +124,13 @@ def urdf_meshes(path: Path) -> list[tuple[Path, np.ndarray]]:
 def load_external_mesh(path: Path) -> tuple[trimesh.Trimesh, tuple[str, ...]]:
     """Load and repair a mesh file or a URDF's mesh (in the file's own units, URDF scale applied)."""
     if path.suffix.lower() != ".urdf":
-        return repair_mesh(load_mesh_file(path), str(path))
+        return repaired(load_mesh_file(path), str(path))
     if not path.is_file():
         raise ObjectSetError(f"{path}: no such URDF file")
     failures = []
     for mesh_path, scale in urdf_meshes(path):
         try:
-            mesh, repairs = repair_mesh(load_mesh_file(mesh_path), str(mesh_path))
+            mesh, repairs = repaired(load_mesh_file(mesh_path), str(mesh_path))
         except ObjectSetError as error:
             failures.append(str(error))
             continue
@@ -165,6 +139,18 @@ def load_external_mesh(path: Path) -> tuple[trimesh.Trimesh, tuple[str, ...]]:
             repairs = (f"used the collision mesh: {failures[0]}", *repairs)
         return mesh, repairs
     raise ObjectSetError(f"{path}: no usable mesh: " + "; ".join(failures))
+
+
+#: Units meshes are often drawn in, and the scale that turns each into metres.
+MESH_UNITS = {"millimetres": 0.001, "centimetres": 0.01, "inches": 0.0254}
+
+
+def unit_hint(size: float) -> str:
+    """Suggest the scale that makes an implausible size plausible: the units the mesh looks drawn in."""
+    likely = [f"{unit} (scale: {factor:g})" for unit, factor in MESH_UNITS.items()
+              if PLAUSIBLE_SIZE_M[0] <= size * factor <= PLAUSIBLE_SIZE_M[1]]
+    guess = f"looks like {' or '.join(likely)}; " if likely else ""
+    return f"{guess}give 'scale', or 'size_m' (the longest extent in metres)"
 
 
 #: How a manifest error names the type a key wants.
@@ -190,6 +176,35 @@ def _vector(entry: dict[str, Any], key: str, default: float, where: str) -> np.n
     return vector
 
 
+def placed(mesh: trimesh.Trimesh, entry: dict[str, Any], where: str) -> trimesh.Trimesh:
+    """Scale (or size) and rotate a mesh as its manifest entry says, centred; refuse an implausible size."""
+    if "size_m" in entry and "scale" in entry:
+        raise ObjectSetError(f"{where}: give 'scale' or 'size_m', not both")
+    rotation = trimesh.transformations.euler_matrix(*np.deg2rad(_vector(entry, "rotate_deg", 0.0, where)),
+                                                    axes="sxyz")
+    if "size_m" in entry:
+        size_m = entry["size_m"]
+        if isinstance(size_m, bool) or not isinstance(size_m, (int, float)) or not 0 < size_m < np.inf:
+            raise ObjectSetError(f"{where}: 'size_m' (the longest extent, m) must be a positive number, "
+                                 f"got {size_m!r}")
+        mesh.apply_transform(rotation)
+        mesh.apply_scale(size_m / float(mesh.extents.max()))
+    else:
+        scale = _vector(entry, "scale", 1.0, where)
+        if np.any(scale == 0):
+            raise ObjectSetError(f"{where}: 'scale' must not be zero, got {entry['scale']!r}")
+        mesh.apply_scale(scale)
+        mesh.apply_transform(rotation)
+    if mesh.volume < 0:  # a mirroring scale turns the surface inside out
+        mesh.invert()
+    mesh.apply_translation(-mesh.bounds.mean(axis=0))
+    size = float(mesh.extents.max())
+    if not PLAUSIBLE_SIZE_M[0] <= size <= PLAUSIBLE_SIZE_M[1]:
+        raise ObjectSetError(f"{where}: {size:.4g} m across after scaling; outside {PLAUSIBLE_SIZE_M} m "
+                             f"(meshes are in metres): {unit_hint(size)}")
+    return mesh
+
+
 def external_object(entry: dict[str, Any], set_name: str, seed: int, base_dir: Path,
                     texture_size: int) -> SceneObject:
     """Build a SceneObject from one manifest entry (see the module docstring)."""
@@ -200,19 +215,7 @@ def external_object(entry: dict[str, Any], set_name: str, seed: int, base_dir: P
         raise ObjectSetError(f"{where}: unknown material {material!r}; known: {list(MATERIALS)}")
     path = resolve_uri(uri, base_dir)
     mesh, repairs = load_external_mesh(path)
-    scale = _vector(entry, "scale", 1.0, where)
-    if np.any(scale == 0):
-        raise ObjectSetError(f"{where}: 'scale' must not be zero, got {entry['scale']!r}")
-    mesh.apply_scale(scale)
-    angles = np.deg2rad(_vector(entry, "rotate_deg", 0.0, where))
-    mesh.apply_transform(trimesh.transformations.euler_matrix(*angles, axes="sxyz"))
-    if mesh.volume < 0:  # a mirroring scale turns the surface inside out
-        mesh.invert()
-    mesh.apply_translation(-mesh.bounds.mean(axis=0))
-    size = float(mesh.extents.max())
-    if not PLAUSIBLE_SIZE_M[0] <= size <= PLAUSIBLE_SIZE_M[1]:
-        raise ObjectSetError(f"{where}: {size:.4g} m across after scaling; outside {PLAUSIBLE_SIZE_M} m, "
-                             "check 'scale' (meshes are in metres)")
+    mesh = placed(mesh, entry, where)
     stem = path.stem
     object_id = str(entry.get("id") or f"{set_name}_{stem}")
     entropy = (seed, zlib.crc32(object_id.encode()))

@@ -7,7 +7,7 @@ objects:
     name: red mug
     category: mug
     material: ceramic
-    mesh: package://pybullet_data/objects/mug.urdf   # its visual mesh is open: the (closed) collision mesh is used
+    mesh: package://pybullet_data/objects/mug.urdf   # its visual mesh has a hole in the handle: filled
     scale: 1.0                                       # already in metres (8 x 12 x 10 cm)
   - id: pybullet_duck
     name: bath duck
