@@ -29,10 +29,15 @@ from vamat_attention.core.view_geometry import exploration_poses
 from vamat_attention.core.viewpoints import search_viewpoints
 from vamat_attention.core.weights import WEIGHT_METHODS, feature_weights
 from vamat_common.parameters import described
+from vamat_common.surface import accepted_approaches
 from vamat_common.text import shown
 
 LOGGER = logging.getLogger(__name__)
 STRATEGIES = ("attention", "random")
+#: A planned point lies on the surface: it must be within this share of the object's size of it.
+PLANNED_TOLERANCE_SHARE = 1e-6
+#: Times the random planner draws again for points a sensor would refuse (none on a closed solid).
+RANDOM_REDRAWS = 10
 #: Where the curvature map comes from: the mesh (Lee et al. on the object model) or the depth image.
 CURVATURE_SOURCES = ("mesh", "depth")
 
@@ -132,6 +137,12 @@ class Plan:
     timings_s: dict[str, float]  # (capture,) maps, projection, viewpoints
 
 
+def reachable(mesh: trimesh.Trimesh, points: SurfacePoints) -> SurfacePoints:
+    """The points a sensor would accept along their inward normal (the sensors' own check)."""
+    tolerance = PLANNED_TOLERANCE_SHARE * float(mesh.scale)
+    return points.take(np.flatnonzero(accepted_approaches(mesh, points.points, -points.normals, tolerance)))
+
+
 def bounding_radius(mesh: trimesh.Trimesh) -> float:
     """Return the radius of the smallest origin-centred sphere holding the mesh."""
     return float(np.linalg.norm(mesh.vertices, axis=1).max())
@@ -203,7 +214,15 @@ class AttentionPlanner:
         rng = np.random.default_rng(seed)
         distance = self.config.view_distance_factor * bounding_radius(mesh)
         poses = random_viewpoints(rng, n_views, distance)
-        points = random_surface_points(mesh, rng, n_points)
+        points = reachable(mesh, random_surface_points(mesh, rng, n_points))
+        for _ in range(RANDOM_REDRAWS):
+            if len(points) == n_points:
+                break
+            more = reachable(mesh, random_surface_points(mesh, rng, n_points - len(points)))
+            points = SurfacePoints.concatenate([points, more])
+        if len(points) < n_points:
+            raise PlanningError(f"only {len(points)} of {n_points} random points meet the surface as the "
+                                "sensors require (is the mesh a closed solid?)")
         return Plan("random", points, poses, np.zeros(n_views), {}, [], {})
 
     def view_maps(self, mesh: trimesh.Trimesh, shot: Capture) -> dict[str, np.ndarray]:
@@ -245,7 +264,7 @@ class AttentionPlanner:
                                                      mask, cfg.min_saliency_fraction)
             found.append(project_pixels(mesh, pixels, values, shot.camera_matrix, shot.pose, cfg.projection))
             views.append(ViewResult(shot, maps, saliency, pixels, values))
-        merged = merge_points(SurfacePoints.concatenate(found), cfg.merge_distance_m)
+        merged = reachable(mesh, merge_points(SurfacePoints.concatenate(found), cfg.merge_distance_m))
         if len(merged) == 0:
             raise PlanningError("no salient pixel hit the object surface")
         interest = merged.take(np.arange(min(n_points, len(merged))))

@@ -44,8 +44,8 @@ def project_pixels(mesh: trimesh.Trimesh, pixels_rc: np.ndarray, saliency: np.nd
 
     ``projection`` is "perspective" (the ray through the pixel from the camera centre, exact for
     the pinhole captures) or "orthographic" (the paper's reading: rays parallel to the optical
-    axis, see ``pixel_rays``). The normal is the hit face's normal, turned towards the ray origin
-    if the mesh's winding makes it face away (on a closed outward mesh it already faces the camera).
+    axis, see ``pixel_rays``). The normal is the hit face's outward normal (vamat_common.surface),
+    never turned: on the closed outward solids every loaded object is, a first hit faces the camera.
     """
     if projection not in PROJECTIONS:
         raise ValueError(f"unknown projection {projection!r}; known: {', '.join(PROJECTIONS)}")
@@ -53,8 +53,6 @@ def project_pixels(mesh: trimesh.Trimesh, pixels_rc: np.ndarray, saliency: np.nd
     faces, locations = cast_rays(mesh, origins, directions)
     hit = faces >= 0
     normals = np.asarray(mesh.face_normals)[faces[hit]]
-    facing = np.einsum("ij,ij->i", normals, directions[hit])
-    normals = np.where((facing > 0)[:, None], -normals, normals)
     return SurfacePoints(locations[hit], normals, np.asarray(saliency, dtype=np.float64)[hit])
 
 

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
+from vamat_common.surface import SurfaceError, surface_contact
+
 #: Directions shorter than this are "zero": the contact then follows the inward surface normal.
 ZERO_DIRECTION = 1e-9
 
@@ -38,8 +40,8 @@ def validate_probe(mesh: trimesh.Trimesh, point_m: np.ndarray, direction: np.nda
     The force must lie in [min_force_n, max_force_n] (and be positive); the point must lie
     within ``tolerance_m`` of the surface (a point farther than that from the mesh's bounding box
     is refused before any search); a zero direction means "along the inward normal"; any other
-    direction, of any finite length, must point into the surface (negative dot product with the
-    outward normal) and is normalised.
+    direction, of any finite length, must point into the surface (vamat_common.surface: into the
+    face the point lies on, or into any of the faces of an edge it lies on) and is normalised.
     """
     point = np.asarray(point_m, dtype=np.float64).reshape(-1)
     approach = np.asarray(direction, dtype=np.float64).reshape(-1)
@@ -51,24 +53,17 @@ def validate_probe(mesh: trimesh.Trimesh, point_m: np.ndarray, direction: np.nda
         raise ProbeError(f"force must be positive and at least {min_force_n:g} N, got {force_n:g} N")
     if force_n > max_force_n:
         raise ProbeError(f"force {force_n:g} N exceeds the sensor's range of {max_force_n:g} N")
-    low, high = mesh.bounds
-    outside = float(np.hypot.reduce(np.maximum(np.maximum(low - point, point - high), 0.0)))  # no overflow
-    if outside > tolerance_m:
-        raise ProbeError(f"point is at least {outside * 1e3:.4g} mm from the surface, outside the object's "
-                         f"bounding box (tolerance {tolerance_m * 1e3:.2f} mm)")
-    closest, distance, triangle = trimesh.proximity.closest_point(mesh, point[None, :])
-    distance_m = float(distance[0])
-    if distance_m > tolerance_m:
-        raise ProbeError(f"point is {distance_m * 1e3:.2f} mm from the surface "
-                         f"(tolerance {tolerance_m * 1e3:.2f} mm)")
-    normal = np.asarray(mesh.face_normals[int(triangle[0])], dtype=np.float64)
-    scale = float(np.abs(approach).max())  # scaled first: the norm of (1e300, 0, 0) overflows
-    if scale < ZERO_DIRECTION:
+    scale = float(np.abs(approach).max())
+    zero = scale < ZERO_DIRECTION
+    try:
+        contact = surface_contact(mesh, point, None if zero else approach, tolerance_m)
+    except SurfaceError as error:
+        raise ProbeError(str(error)) from None
+    normal = contact.normal
+    if zero:
         approach = -normal
     else:
-        approach = approach / scale
+        approach = approach / scale  # scaled first: the norm of (1e300, 0, 0) overflows
         approach = approach / float(np.linalg.norm(approach))
-        if float(approach @ normal) >= 0.0:
-            raise ProbeError("direction points away from the surface (it must go into the object)")
-    return ValidatedProbe(point_m=closest[0], direction=approach, normal=normal, force_n=float(force_n),
-                          distance_m=distance_m)
+    return ValidatedProbe(point_m=contact.point_m, direction=approach, normal=normal, force_n=float(force_n),
+                          distance_m=contact.distance_m)
