@@ -16,7 +16,7 @@ from cell_runs import ABORT, END, START, collection_config, read_bag, run_cell
 from vamat_cell.collection import episode_settings
 from vamat_sensors.core.object_library import load_object_set
 
-pytestmark = [pytest.mark.graph, pytest.mark.slow, pytest.mark.timeout(2400)]
+pytestmark = [pytest.mark.graph, pytest.mark.timeout(900)]
 
 OBJECT_SET = "pybullet_random18"
 STRATEGIES = ["attention", "random"]
@@ -27,7 +27,7 @@ def test_a_collection_run_on_the_external_set_aborts_no_episode(tmp_path: Path) 
     config = collection_config(tmp_path / "collect.yaml")
     settings = [flag for setting in episode_settings(OBJECT_SET, objects, STRATEGIES, 0)
                 for flag in ("--set", setting)]
-    run = run_cell(tmp_path, ["--config", str(config), "--run-id", "external", *settings], 2000.0)
+    run = run_cell(tmp_path, ["--config", str(config), "--run-id", "external", *settings], 600.0)
     contents = read_bag(tmp_path / "bags" / "external")
     expected = [f"{object_id}:{strategy}" for object_id in objects for strategy in STRATEGIES]
     assert contents.episode_ids() == expected, run.output()
