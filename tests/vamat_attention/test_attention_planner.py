@@ -9,7 +9,8 @@ import pytest
 import trimesh
 from attention_scenes import make_object, renderer_capture, small_renderer
 
-from vamat_attention.core.planner import AttentionPlanner, Plan, PlannerConfig, PlanningError
+from vamat_attention.core.planner import AttentionPlanner, Plan, PlannerConfig, PlanningError, reachable
+from vamat_attention.core.projection import SurfacePoints
 from vamat_attention.core.saliency import FEATURE_NAMES, combine
 from vamat_attention.core.weights import ssim, ssim_weights
 from vamat_sensors.core.scene_object import SceneObject
@@ -70,6 +71,22 @@ def test_random_plan_is_repeatable_and_seed_dependent(scene) -> None:
     assert_same_plan(a, b)
     assert planner.plan("random", obj.mesh, 6, 6, 6).interest.points.tobytes() != a.interest.points.tobytes()
     assert a.weights == {} and not a.viewpoint_scores.any()
+
+
+def test_only_points_a_sensor_accepts_are_planned() -> None:
+    box = trimesh.creation.box([0.1, 0.1, 0.1])
+    points = np.array([[0.0, 0.0, 0.05], [0.0, 0.0, 0.05], [0.05, 0.0, 0.05], [0.0, 0.0, 0.06]])
+    normals = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    kept = reachable(box, SurfacePoints(points, normals, np.arange(4.0)))
+    # on the face going in; turned inside out; on an edge into one of its faces; 1 cm off the surface
+    np.testing.assert_array_equal(kept.saliency, [0.0, 2.0])
+
+
+@pytest.mark.parametrize("strategy", ["random", "attention"])
+def test_plans_on_every_scene_object_pass_the_sensors_check(scene, strategy: str) -> None:
+    obj, capture = scene
+    plan = AttentionPlanner(CONFIG).plan(strategy, obj.mesh, 2, 8, 3, capture)
+    assert len(reachable(obj.mesh, plan.interest)) == len(plan.interest) > 0
 
 
 @pytest.mark.parametrize(("strategy", "n_views", "n_points", "reason"), [
