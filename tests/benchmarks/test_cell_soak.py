@@ -11,7 +11,7 @@ events carry no content) must have its sensor message recorded.
 
 Pass: after the warm-up (the first SOAK_WARMUP episodes: models, caches, first visits) no
 node's memory, file or thread count grows by more than 10 %, episode time does not grow
-(per strategy, whose episodes take about 2 s and 0.2 s: the median of the last fifth of its
+(per strategy, whose episodes take about 1 s and 0.2 s: the median of the last fifth of its
 episodes within 10 % of the first fifth's after the warm-up) and nothing is dropped. Curves:
 runs/benchmarks/cell_soak.png; numbers: runs/benchmarks/cell_soak.json.
 
