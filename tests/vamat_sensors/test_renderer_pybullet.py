@@ -102,7 +102,7 @@ def test_base_colour_tints_the_texture(renderer: Renderer) -> None:
     assert red_mean[0] > 2 * red_mean[2] and blue_mean[2] > 2 * blue_mean[0]
 
 
-def test_switching_objects_uses_the_cache_and_renders_the_same(renderer: Renderer) -> None:
+def test_switching_objects_and_back_renders_the_same(renderer: Renderer) -> None:
     box, sphere = make_object("box", seed=1), make_object("sphere", seed=2)
     pose = look_at(np.array([0.2, -0.2, 0.2]))
     first = renderer.render(box, pose, 5)
