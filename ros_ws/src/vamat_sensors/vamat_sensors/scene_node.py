@@ -56,9 +56,13 @@ class SceneNode(Node):
         super().__init__("scene")
         self.config = SceneNodeConfig(**declare_parameters(self, PARAMETERS))
         self._objects = load_object_set(self.config.object_set, use_cache=self.config.use_mesh_cache)
-        for scene_object in self._objects.values():
+        repaired = [obj for obj in self._objects.values() if obj.repairs]
+        for scene_object in repaired:
             for note in scene_object.repairs:
-                self.get_logger().warning(f"{scene_object.object_id}: mesh repaired: {note}")
+                self.get_logger().info(f"{scene_object.object_id}: mesh repaired: {note}")
+        if repaired:  # routine for scans and decompositions: one line, the notes at info level
+            self.get_logger().warning(f"{len(repaired)} of {len(self._objects)} meshes of "
+                                      f"'{self.config.object_set}' were repaired on loading")
 
         self._mesh_msg: tuple[str, Mesh] | None = None  # the object in the cell and its mesh message
         self._object_pub = self.create_publisher(ObjectInfo, "scene/object", LATCHED)

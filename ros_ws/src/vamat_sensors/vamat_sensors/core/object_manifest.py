@@ -79,13 +79,13 @@ def package_dir(package: str) -> Path:
 
 
 def repaired(mesh: trimesh.Trimesh, source: str) -> tuple[trimesh.Trimesh, tuple[str, ...]]:
-    """Make a loaded mesh a closed solid (mesh_repair), logging every note and naming the file on failure."""
+    """Make a loaded mesh a closed solid (mesh_repair), logging every note; a failure names the file."""
     try:
         mesh, repairs = repair_mesh(mesh)
     except MeshRepairError as error:
         raise ObjectSetError(f"{source}: {error}") from None
     for note in repairs:
-        LOG.warning("%s: %s", source, note)
+        LOG.info("%s: %s", source, note)
     return mesh, repairs
 
 
