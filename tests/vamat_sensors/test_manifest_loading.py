@@ -114,6 +114,22 @@ def test_a_repaired_mesh_keeps_its_notes(tmp_path: Path) -> None:
     assert holed.mesh.is_volume and any(note.startswith("filled holes") for note in holed.repairs)
 
 
+def test_repaired_meshes_come_from_the_cache_as_they_were_made(tmp_path: Path) -> None:
+    pieces = trimesh.util.concatenate([trimesh.creation.box([0.1, 0.1, 0.1]),
+                                       trimesh.creation.box([0.1, 0.1, 0.1]).apply_translation([0.05, 0, 0])])
+    pieces.export(tmp_path / "pieces.obj")
+    manifest = one_object(tmp_path, "pieces.obj", scale=0.5)
+    cold = load_object_set(manifest, cache_dir=tmp_path / "cache")["t_pieces"]
+    assert len(list((tmp_path / "cache").rglob("external_*.npz"))) == 1
+    warm = load_object_set(manifest, cache_dir=tmp_path / "cache")["t_pieces"]
+    uncached = load_object_set(manifest, use_cache=False)["t_pieces"]
+    assert cold.repairs == warm.repairs == uncached.repairs and cold.repairs[-1].startswith("united 2 bodies")
+    for other in (warm, uncached):
+        assert other.mesh.vertices.tobytes() == cold.mesh.vertices.tobytes()
+        assert other.mesh.faces.tobytes() == cold.mesh.faces.tobytes()
+        assert other.mesh.face_normals.tobytes() == cold.mesh.face_normals.tobytes()
+
+
 def test_size_m_scales_the_longest_extent(tmp_path: Path) -> None:
     trimesh.creation.box([10.0, 20.0, 40.0]).export(tmp_path / "brick.stl")
     brick = load_object_set(one_object(tmp_path, "brick.stl", size_m=0.12, rotate_deg=[90, 0, 0]))["t_brick"]

@@ -28,6 +28,8 @@ import trimesh
 from scipy import ndimage
 from skimage.measure import marching_cubes
 
+#: Bump when a change to the repair changes what it makes of a mesh: cached repairs are redone.
+REPAIR_VERSION = 1
 #: Holes may be filled up to this share of the surface: beyond it the object is not the one meant.
 MAX_FILLED_SHARE = 0.2
 #: Bodies that cannot be closed may be dropped up to this share of the surface (stray triangles).

@@ -26,6 +26,8 @@ any file that is missing, unreadable, not repairable or of an implausible size r
 
 from __future__ import annotations
 
+import hashlib
+import json
 import logging
 import xml.etree.ElementTree as ElementTree
 import zlib
@@ -38,9 +40,10 @@ import trimesh
 import yaml
 
 from vamat_sensors.core.materials import draw_material_model
-from vamat_sensors.core.mesh_repair import MeshRepairError, repair_mesh
+from vamat_sensors.core.mesh_repair import REPAIR_VERSION, MeshRepairError, repair_mesh
 from vamat_sensors.core.object_generator import GeneratedSetSpec, MeshCache, counts_in_shares, generate_set
 from vamat_sensors.core.scene_object import MATERIALS, SceneObject
+from vamat_sensors.core.shape_parts import Shape
 
 LOG = logging.getLogger(__name__)
 
@@ -89,6 +92,27 @@ def repaired(mesh: trimesh.Trimesh, source: str) -> tuple[trimesh.Trimesh, tuple
     return mesh, repairs
 
 
+def repaired_file(path: Path, cache: MeshCache | None) -> tuple[trimesh.Trimesh, tuple[str, ...]]:
+    """Load and repair a mesh file, or take its repair from the cache (keyed by the file's bytes).
+
+    A repair takes tens of milliseconds per object in every node that loads the set; the cached
+    mesh is the repaired one, bit for bit, and the shape's descriptor holds the repair notes.
+    """
+    if cache is None or not path.is_file() or path.suffix.lower() not in MESH_SUFFIXES:
+        return repaired(load_mesh_file(path), str(path))  # load_mesh_file names what is wrong
+    try:
+        digest = hashlib.sha256(path.read_bytes()).digest()
+    except OSError as error:
+        raise ObjectSetError(f"{path}: cannot read mesh ({error})") from error
+    entropy = (REPAIR_VERSION, *(int.from_bytes(digest[i:i + 8], "big") for i in range(0, 32, 8)))
+    cached = cache.get("external", entropy)
+    if cached is not None:
+        return cached.mesh, tuple(json.loads(cached.descriptor))
+    mesh, repairs = repaired(load_mesh_file(path), str(path))
+    cache.put("external", entropy, Shape(mesh, json.dumps(repairs)))
+    return mesh, repairs
+
+
 def load_mesh_file(path: Path) -> trimesh.Trimesh:
     """Load a mesh file as one triangle mesh, wrapping every failure in ObjectSetError."""
     if not path.is_file():
@@ -121,16 +145,17 @@ def urdf_meshes(path: Path) -> list[tuple[Path, np.ndarray]]:
     return found
 
 
-def load_external_mesh(path: Path) -> tuple[trimesh.Trimesh, tuple[str, ...]]:
+def load_external_mesh(path: Path,
+                       cache: MeshCache | None = None) -> tuple[trimesh.Trimesh, tuple[str, ...]]:
     """Load and repair a mesh file or a URDF's mesh (in the file's own units, URDF scale applied)."""
     if path.suffix.lower() != ".urdf":
-        return repaired(load_mesh_file(path), str(path))
+        return repaired_file(path, cache)
     if not path.is_file():
         raise ObjectSetError(f"{path}: no such URDF file")
     failures = []
     for mesh_path, scale in urdf_meshes(path):
         try:
-            mesh, repairs = repaired(load_mesh_file(mesh_path), str(mesh_path))
+            mesh, repairs = repaired_file(mesh_path, cache)
         except ObjectSetError as error:
             failures.append(str(error))
             continue
@@ -206,7 +231,7 @@ def placed(mesh: trimesh.Trimesh, entry: dict[str, Any], where: str) -> trimesh.
 
 
 def external_object(entry: dict[str, Any], set_name: str, seed: int, base_dir: Path,
-                    texture_size: int) -> SceneObject:
+                    texture_size: int, cache: MeshCache | None = None) -> SceneObject:
     """Build a SceneObject from one manifest entry (see the module docstring)."""
     where = f"{set_name}: object {entry.get('id') or entry.get('mesh')!r}"
     uri = _field(entry, "mesh", str, where)
@@ -214,7 +239,7 @@ def external_object(entry: dict[str, Any], set_name: str, seed: int, base_dir: P
     if material not in MATERIALS:
         raise ObjectSetError(f"{where}: unknown material {material!r}; known: {list(MATERIALS)}")
     path = resolve_uri(uri, base_dir)
-    mesh, repairs = load_external_mesh(path)
+    mesh, repairs = load_external_mesh(path, cache)
     mesh = placed(mesh, entry, where)
     stem = path.stem
     object_id = str(entry.get("id") or f"{set_name}_{stem}")
@@ -277,7 +302,7 @@ def load_manifest(path: Path, resolve_set: Callable[[str], Path], cache: MeshCac
     if not isinstance(entries, list) or not all(isinstance(e, dict) for e in entries):
         raise ObjectSetError(f"{path}: 'objects' must be a list of mappings")
     for entry in entries:
-        scene_object = external_object(entry, set_name, seed, path.parent, texture_size)
+        scene_object = external_object(entry, set_name, seed, path.parent, texture_size, cache)
         if scene_object.object_id in objects:
             raise ObjectSetError(f"{path}: duplicate object id {scene_object.object_id!r}")
         objects[scene_object.object_id] = scene_object
