@@ -101,7 +101,8 @@ def test_a_triangle_soup_is_remeshed_with_its_change_of_surface() -> None:
     repaired, notes = repair_mesh(soup)
     assert is_solid(repaired) and faces_point_out(repaired)
     assert repaired.volume == pytest.approx(sphere.volume, rel=0.1)
-    assert len(notes) == 1 and notes[0].startswith("remeshed on") and "surface" in notes[0]
+    assert len(notes) == 1 and notes[0].startswith("remeshed on")
+    assert "(the input enclosed none)" in notes[0] and "surface" in notes[0]
 
 
 def test_a_mesh_missing_a_large_part_is_refused_with_its_defects() -> None:

@@ -108,7 +108,9 @@ def _repaired(mesh: trimesh.Trimesh) -> tuple[trimesh.Trimesh, tuple[str, ...]]:
             return solid, (*notes, *_closing_notes(defects, bodies, solid, filled_area, lost_area, area))
     remeshed, pitch = voxel_remesh(cleaned)
     if remeshed is not None and abs(remeshed.area / area - 1.0) <= MAX_REMESH_AREA_CHANGE:
-        notes.append(f"remeshed on {pitch * 1e3:.3g} mm voxels ({defects}; {reason}): "
+        volume = (f"volume {_change(remeshed.volume, cleaned.volume)}" if cleaned.is_watertight
+                  else f"volume {remeshed.volume:.3g} cubic file units (the input enclosed none)")
+        notes.append(f"remeshed on {pitch * 1e3:.3g} mm voxels ({defects}; {reason}): {volume}, "
                      f"surface {_change(remeshed.area, area)}, {len(remeshed.faces)} faces")
         return remeshed, tuple(notes)
     outcome = ("gave no solid" if remeshed is None
