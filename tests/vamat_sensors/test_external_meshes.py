@@ -19,7 +19,7 @@ import pytest
 import trimesh
 
 from vamat_attention.core.planner import AttentionPlanner, Capture, PlannerConfig
-from vamat_sensors.core.mesh_repair import is_solid, mesh_defects
+from vamat_sensors.core.mesh_repair import mesh_defects
 from vamat_sensors.core.object_library import load_object_set
 from vamat_sensors.core.object_manifest import ObjectSetError, load_external_mesh
 from vamat_sensors.core.probe_request import validate_probe
@@ -32,7 +32,7 @@ EXTERNAL_SET = "pybullet_random18"
 
 def loads(path: Path) -> trimesh.Trimesh:
     mesh, _ = load_external_mesh(path)
-    assert is_solid(mesh) and mesh_defects(mesh).non_manifold_edges == 0, path
+    assert mesh.is_volume and mesh_defects(mesh).non_manifold_edges == 0, path
     return mesh
 
 
@@ -45,7 +45,7 @@ def test_a_sample_of_the_random_objects_loads_as_solids(path: Path) -> None:
                                             ("lego/lego.urdf", "united")])
 def test_meshes_with_holes_and_pieces_from_pybullet_data_load(name: str, note: str) -> None:
     mesh, notes = load_external_mesh(DATA / name)
-    assert is_solid(mesh) and any(note in n for n in notes), notes
+    assert mesh.is_volume and any(note in n for n in notes), notes
 
 
 @pytest.mark.slow

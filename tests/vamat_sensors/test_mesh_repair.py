@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from vamat_sensors.core.mesh_repair import MeshRepairError, is_solid, mesh_defects, repair_mesh
+from vamat_sensors.core.mesh_repair import MeshRepairError, mesh_defects, repair_mesh
 
 
 def raw(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
@@ -40,7 +40,7 @@ def test_a_scan_hole_of_many_edges_is_filled() -> None:
     holed = raw(sphere.submesh([np.setdiff1d(np.arange(len(sphere.faces)), cap)], append=True))
     assert mesh_defects(holed).open_edges > 4  # more than trimesh's plain fill_holes closes
     repaired, notes = repair_mesh(holed)
-    assert is_solid(repaired) and faces_point_out(repaired)
+    assert repaired.is_volume and faces_point_out(repaired)
     assert any(note.startswith("filled holes") for note in notes)
     assert repaired.volume == pytest.approx(sphere.volume, rel=0.01)
 
@@ -51,7 +51,7 @@ def test_flipped_faces_are_turned_to_point_out() -> None:
     faces[::3] = faces[::3, ::-1]
     repaired, notes = repair_mesh(raw(trimesh.Trimesh(box.vertices, faces, process=False)))
     assert "made face winding consistent" in notes
-    assert is_solid(repaired) and faces_point_out(repaired)
+    assert repaired.is_volume and faces_point_out(repaired)
 
 
 def test_an_inside_out_mesh_is_inverted() -> None:
@@ -62,7 +62,7 @@ def test_an_inside_out_mesh_is_inverted() -> None:
 
 def test_overlapping_bodies_become_one_solid_of_their_union() -> None:
     mesh = joined(box_at(0.0), box_at(0.5))  # two closed bodies, overlapping by half
-    assert is_solid(mesh) and mesh.volume == pytest.approx(2.0)  # "a volume" that counts the overlap twice
+    assert mesh.is_volume and mesh.volume == pytest.approx(2.0)  # "a volume" that counts the overlap twice
     repaired, notes = repair_mesh(mesh)
     assert mesh_defects(repaired).bodies == 1
     assert repaired.volume == pytest.approx(1.5, rel=0.002)
@@ -83,7 +83,7 @@ def test_pieces_sharing_an_edge_are_not_refused_for_non_manifold_edges() -> None
     mesh.merge_vertices()
     assert mesh_defects(mesh).non_manifold_edges > 0 and not mesh.is_watertight
     repaired, _ = repair_mesh(mesh)
-    assert is_solid(repaired) and repaired.volume == pytest.approx(3.0, rel=0.01)
+    assert repaired.is_volume and repaired.volume == pytest.approx(3.0, rel=0.01)
 
 
 def test_stray_triangles_are_dropped() -> None:
@@ -99,7 +99,7 @@ def test_a_triangle_soup_is_remeshed_with_its_change_of_surface() -> None:
     corners = sphere.triangles.reshape(-1, 3) + rng.normal(0, 1e-4, (3 * len(sphere.faces), 3))
     soup = trimesh.Trimesh(corners, np.arange(len(corners)).reshape(-1, 3), process=False)  # no shared vertex
     repaired, notes = repair_mesh(soup)
-    assert is_solid(repaired) and faces_point_out(repaired)
+    assert repaired.is_volume and faces_point_out(repaired)
     assert repaired.volume == pytest.approx(sphere.volume, rel=0.1)
     assert len(notes) == 1 and notes[0].startswith("remeshed on")
     assert "(the input enclosed none)" in notes[0] and "surface" in notes[0]
@@ -128,4 +128,4 @@ def test_faces_with_nan_vertices_are_dropped_and_the_rest_repaired() -> None:
     vertices = np.vstack([box.vertices, [[np.nan] * 3]])
     faces = np.vstack([box.faces, [[0, 1, len(box.vertices)]]])
     repaired, notes = repair_mesh(trimesh.Trimesh(vertices, faces, process=False))
-    assert "dropped 1 faces with NaN or infinite vertices" in notes and is_solid(repaired)
+    assert "dropped 1 faces with NaN or infinite vertices" in notes and repaired.is_volume

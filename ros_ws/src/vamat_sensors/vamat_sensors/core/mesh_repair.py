@@ -64,17 +64,12 @@ class MeshDefects:
 
 
 def mesh_defects(mesh: trimesh.Trimesh) -> MeshDefects:
-    """Count the defects of ``mesh`` that the solid check (``is_solid``) cares about."""
+    """Count the defects that keep ``mesh`` from being a volume (trimesh's ``is_volume``)."""
     _, uses = np.unique(mesh.edges_sorted, axis=0, return_counts=True)
     bodies = len(trimesh.graph.connected_components(mesh.face_adjacency, nodes=np.arange(len(mesh.faces)),
                                                     min_len=1))
     return MeshDefects(open_edges=int((uses == 1).sum()), non_manifold_edges=int((uses > 2).sum()),
                        bodies=bodies, winding_consistent=bool(mesh.is_winding_consistent))
-
-
-def is_solid(mesh: trimesh.Trimesh) -> bool:
-    """True for a closed, consistently wound mesh of positive volume (trimesh's ``is_volume``)."""
-    return bool(mesh.is_watertight and mesh.is_winding_consistent and mesh.is_volume)
 
 
 def repair_mesh(mesh: trimesh.Trimesh) -> tuple[trimesh.Trimesh, tuple[str, ...]]:
@@ -89,7 +84,7 @@ def repair_mesh(mesh: trimesh.Trimesh) -> tuple[trimesh.Trimesh, tuple[str, ...]
 def _repaired(mesh: trimesh.Trimesh) -> tuple[trimesh.Trimesh, tuple[str, ...]]:
     cleaned, notes = _cleaned(mesh)
     defects = mesh_defects(cleaned)
-    if is_solid(cleaned) and defects.bodies == 1:
+    if cleaned.is_volume and defects.bodies == 1:
         return cleaned, tuple(notes)
     area = float(cleaned.area)
     bodies, filled_area, dropped = _closed_bodies(cleaned)
@@ -100,7 +95,7 @@ def _repaired(mesh: trimesh.Trimesh) -> tuple[trimesh.Trimesh, tuple[str, ...]]:
     else:
         solid = bodies[0] if len(bodies) == 1 else _united(bodies, cleaned.extents.max())
         lost_area = _area_outside(dropped, solid) if solid is not None else 0.0
-        if solid is None or not is_solid(solid):
+        if solid is None or not solid.is_volume:
             reason = "uniting its bodies gave no solid"
         elif lost_area > MAX_DROPPED_SHARE * area:
             reason = f"{100 * lost_area / area:.0f} % of the surface is in parts that cannot be closed"
@@ -194,7 +189,7 @@ def _closed(body: trimesh.Trimesh) -> trimesh.Trimesh | None:
         body = trimesh.Trimesh(np.vstack([body.vertices, np.reshape(inserted, (-1, 3))]),
                                np.vstack([body.faces, np.reshape(fan, (-1, 3))]))
     _oriented(body)
-    return body if is_solid(body) and body.volume > 0 else None
+    return body if body.is_volume else None
 
 
 def _united(bodies: list[trimesh.Trimesh], size_m: float) -> trimesh.Trimesh | None:
@@ -234,7 +229,7 @@ def voxel_remesh(mesh: trimesh.Trimesh,
     origin = voxels.transform[:3, 3] - 2 * pitch  # the centre of voxel (0, 0, 0) of the padded grid
     remeshed = trimesh.Trimesh(vertices + origin, faces)
     _oriented(remeshed)
-    return (remeshed if is_solid(remeshed) else None), pitch
+    return (remeshed if remeshed.is_volume else None), pitch
 
 
 def _closing_notes(defects: MeshDefects, bodies: list[trimesh.Trimesh], solid: trimesh.Trimesh,
