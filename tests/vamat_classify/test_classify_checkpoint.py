@@ -121,3 +121,16 @@ def test_a_loaded_classifier_predicts_like_the_saved_model(tmp_path: Path) -> No
     expected, embedding = reference.eval().predict(classifier.preprocessor(clip, 44100)[None])
     assert np.allclose(prediction.probabilities, expected[0].numpy(), atol=1e-6)
     assert prediction.embedding.shape == (512,) and np.allclose(prediction.embedding, embedding[0].numpy())
+
+
+def test_a_calibrated_classifier_divides_its_logits_by_the_temperature(tmp_path: Path) -> None:
+    fields = classifier_fields("audio")
+    plain = MaterialClassifier.from_checkpoint(
+        load_checkpoint(save_checkpoint(tmp_path / "a.pt", "classifier", **fields)))
+    calibrated = MaterialClassifier.from_checkpoint(load_checkpoint(save_checkpoint(
+        tmp_path / "b.pt", "classifier", **fields, calibration={"temperature": 2.5, "fitted": True})))
+    assert plain.temperature == 1.0 and calibrated.temperature == 2.5  # a checkpoint without one: T = 1
+    clip = np.sin(np.arange(44100, dtype=np.float32) * 0.05) * 0.5
+    raw, scaled = plain.classify(clip, 44100).probabilities, calibrated.classify(clip, 44100).probabilities
+    expected = np.exp(np.log(raw) / 2.5) / np.exp(np.log(raw) / 2.5).sum()
+    assert np.allclose(scaled, expected, atol=1e-5) and scaled.argmax() == raw.argmax()

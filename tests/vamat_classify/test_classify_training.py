@@ -48,6 +48,12 @@ def test_vision_beats_chance_on_unseen_objects_and_repeats(vision: ModalityDatas
     metrics = runs[0].payload["metrics"]
     assert metrics["samples"]["test"] == 18
     assert metrics["test_accuracy"] >= 0.4, metrics  # chance is 1/6
+    calibration = runs[0].payload["calibration"]
+    assert calibration["fitted"] and calibration["val_samples"] == 18
+    assert 0.05 <= calibration["temperature"] <= 20.0
+    assert np.array(calibration["val_confusion"]).shape == (6, 6)
+    assert np.array(calibration["val_confusion"]).sum() == 18
+    assert calibration["val_nll"][1] <= calibration["val_nll"][0] + 1e-9  # fitted to lower it
     for first, second in zip(runs[0].history, runs[1].history, strict=True):
         assert (first.train_loss, first.val_loss, first.val_accuracy) == (
             second.train_loss, second.val_loss, second.val_accuracy)

@@ -65,7 +65,7 @@ def write_report(
 
 def confusion_figures(results: Sequence[EpisodeResult], out_dir: Path) -> list[Path]:
     """Plot one confusion matrix per strategy and decision source (fusion, then each modality)."""
-    from vamat_classify.core.evaluation import confusion_matrix
+    from vamat_classify.core.calibration import confusion_matrix
     from vamat_classify.core.plots import plot_confusion_matrix
     labels = sorted({r.truth for r in results if r.truth} | {r.predicted for r in results if r.predicted})
     index = {label: i for i, label in enumerate(labels)}

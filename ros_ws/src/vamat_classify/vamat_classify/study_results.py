@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from vamat_classify.core.evaluation import confusion_matrix
+from vamat_classify.core.calibration import confusion_matrix
 from vamat_classify.core.statistics import (
     Interval,
     PermutationTest,

@@ -23,11 +23,17 @@ class Prediction:
 
 
 class MaterialClassifier:
-    """Classify raw samples of one modality as the checkpoint's training did."""
+    """Classify raw samples of one modality as the checkpoint's training did.
+
+    ``calibration`` is the checkpoint's (``experiment.calibrate``): its temperature divides the
+    logits, so the probabilities are calibrated; without one (an older checkpoint) T is 1.
+    """
 
     def __init__(self, model: MaterialNet, preprocess: PreprocessConfig, labels: Sequence[str],
-                 model_id: str, device: str = "cpu") -> None:
+                 model_id: str, device: str = "cpu", calibration: dict | None = None) -> None:
         self.model = model.to(device).eval()
+        self.calibration = dict(calibration or {})
+        self.temperature = float(self.calibration.get("temperature", 1.0))
         self.preprocessor = Preprocessor(preprocess, augment=False)
         self.labels = tuple(labels)
         self.modality = preprocess.modality
@@ -41,7 +47,7 @@ class MaterialClassifier:
         model = MaterialNet(payload["backbone"], len(payload["labels"]), preprocess.in_channels)
         model.load_state_dict(payload["model_state"])
         model_id = payload["config"].get("model_id") or f"{payload['backbone']}-{preprocess.modality}"
-        return cls(model, preprocess, payload["labels"], model_id, device)
+        return cls(model, preprocess, payload["labels"], model_id, device, payload.get("calibration"))
 
     def classify(self, raw: np.ndarray, sample_rate_hz: int = 0) -> Prediction:
         return self.classify_batch([raw], [sample_rate_hz])[0]
@@ -54,7 +60,7 @@ class MaterialClassifier:
             chunk = slice(start, start + batch_size)
             batch = torch.stack([self.preprocessor(raw, rate) for raw, rate in
                                  zip(raws[chunk], sample_rates_hz[chunk], strict=True)])
-            probabilities, embeddings = self.model.predict(batch.to(self.device))
+            probabilities, embeddings = self.model.predict(batch.to(self.device), self.temperature)
             for p, e in zip(probabilities.cpu().numpy(), embeddings.cpu().numpy(), strict=True):
                 out.append(Prediction(p.astype(np.float32), e.astype(np.float32), int(np.argmax(p))))
         return out

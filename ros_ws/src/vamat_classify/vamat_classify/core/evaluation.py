@@ -14,17 +14,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vamat_classify.core.calibration import confusion_matrix
 from vamat_classify.core.classifier import MaterialClassifier
 from vamat_classify.core.dataset import ModalityDataset
 from vamat_classify.core.experiment import embedding_set
 from vamat_classify.core.fusion import fused_probabilities, fusion_from_payload, sample_sets
 from vamat_classify.core.voting import voting_accuracy
-
-
-def confusion_matrix(y_true: Sequence[int], y_pred: Sequence[int], n_classes: int) -> np.ndarray:
-    matrix = np.zeros((n_classes, n_classes), dtype=np.int64)
-    np.add.at(matrix, (np.asarray(y_true, np.int64), np.asarray(y_pred, np.int64)), 1)
-    return matrix
 
 
 def per_class_metrics(matrix: np.ndarray, labels: Sequence[str]) -> dict[str, dict[str, float]]:

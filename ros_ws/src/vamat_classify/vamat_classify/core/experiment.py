@@ -16,7 +16,7 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader
 
-from vamat_classify.core import fusion
+from vamat_classify.core import calibration, fusion
 from vamat_classify.core.classifier import MaterialClassifier
 from vamat_classify.core.dataset import MODALITIES, DatasetError, ModalityDataset, ObjectSplit
 from vamat_classify.core.models import MaterialNet
@@ -76,6 +76,7 @@ def train_classifier(data: ModalityDataset, split: ObjectSplit, config: TrainCon
     model, metrics = train_network(parts, config, preprocess, init_weights=weights,
                                    device=device, on_epoch=on_epoch)
     model_id = f"{config.backbone}-{config.modality}-{strategy or 'all'}-s{config.seed}-f{split.fold}"
+    uncalibrated = MaterialClassifier(model, preprocess, data.label_names, model_id, device)
     payload = {
         "labels": list(data.label_names), "modality": config.modality, "backbone": config.backbone,
         "embedding_dim": model.embedding_dim, "preprocessing": preprocess.as_dict(),
@@ -83,9 +84,31 @@ def train_classifier(data: ModalityDataset, split: ObjectSplit, config: TrainCon
                    "init_weights": str(weights) if weights else "",
                    "initialisation": initialisation_name(weights)},
         "split": split.as_dict(), "metrics": metrics,
+        "calibration": calibrate(uncalibrated, parts["val"]),
         "model_state": {k: v.detach().cpu().clone() for k, v in model.state_dict().items()},
     }
     return TrainedClassifier(payload, [EpochStats(**h) for h in metrics["history"]])
+
+
+def calibrate(classifier: MaterialClassifier, validation: ModalityDataset) -> dict:
+    """Fit the temperature on the validation objects; keep their confusion for the adaptive policy.
+
+    Plain types, stored in the checkpoint. Without validation samples T stays 1 (``fitted`` False)
+    and the confusion is all zeros, which the policy smooths into "a vote tells nothing".
+    """
+    _, probabilities = embedding_set(classifier, validation)
+    labels = np.asarray(validation.labels, np.int64)
+    logits = calibration.log_probabilities(probabilities)
+    temperature, fitted = calibration.fit_temperature(logits, labels)
+    calibrated = calibration.apply_temperature(logits, temperature)
+    votes = probabilities.argmax(1)
+    return {
+        "temperature": temperature, "fitted": fitted, "val_samples": len(labels),
+        "val_confusion": calibration.confusion_matrix(labels, votes, len(classifier.labels)).tolist(),
+        "val_nll": [calibration.nll(probabilities, labels), calibration.nll(calibrated, labels)],
+        "val_ece": [calibration.reliability(probabilities, labels).ece,
+                    calibration.reliability(calibrated, labels).ece],
+    }
 
 
 def embedding_set(classifier: MaterialClassifier,
@@ -123,6 +146,7 @@ def train_fusion_payload(classifiers: Mapping[str, MaterialClassifier],
         metrics["test_accuracy"] = float((predicted == test_labels).mean())
     return {
         "labels": list(names), "modalities": modalities,
+        "likelihoods": {m: classifiers[m].calibration for m in modalities if classifiers[m].calibration},
         "embedding_dims": [classifiers[m].model.embedding_dim for m in modalities],
         "hidden_dim": config.hidden_dim,
         "config": {**config.as_dict(), "strategy": strategy or "all",

@@ -89,11 +89,11 @@ class MaterialNet(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.head(self.embed(x))
 
-    def predict(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Return (softmax probabilities, embeddings) of a batch, without gradients."""
+    def predict(self, x: torch.Tensor, temperature: float = 1.0) -> tuple[torch.Tensor, torch.Tensor]:
+        """Return (softmax(logits / temperature), embeddings) of a batch, without gradients."""
         with torch.no_grad():
             features = self.embed(x)
-            return torch.softmax(self.head(features), dim=1), features
+            return torch.softmax(self.head(features) / temperature, dim=1), features
 
 
 def load_init_weights(net: nn.Module, backbone: str, path: Path) -> None:
