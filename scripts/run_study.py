@@ -112,6 +112,18 @@ def get_args_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID of the collection cell")
     parser.add_argument("--device", default="cpu", help="torch device, e.g. cpu or cuda")
+    parser.add_argument(
+        "--adaptive-threshold",
+        type=float,
+        default=None,
+        help="adaptive probing stops when the top probability reaches this (default 0.95)",
+    )
+    parser.add_argument(
+        "--adaptive-max-probes",
+        type=int,
+        default=None,
+        help="adaptive probing's probe budget per object, and the longest budget curve (default 12)",
+    )
     parser.add_argument("--verbose", action="store_true", help="also print debug messages")
     return parser
 
@@ -139,6 +151,7 @@ def main(args: argparse.Namespace) -> int:
     args = resolve(args)
     try:
         settings = study_settings(args)
+        args.adaptive = adaptive_config(args)
         materials = object_materials(args.object_set, args.objects_per_material)
     except (DatasetError, ValueError, FileNotFoundError) as error:
         print(f"run_study.py: error: {error}", file=sys.stderr)
@@ -186,6 +199,14 @@ def study_settings(args: argparse.Namespace):
         prior=resolve_prior(args.prior),
         device=args.device,
     ).validate()
+
+
+def adaptive_config(args: argparse.Namespace):
+    """The stop rule of the adaptive-probing section (it trains nothing: no fold depends on it)."""
+    from vamat_classify.core.adaptive import AdaptiveConfig
+
+    given = {"threshold": args.adaptive_threshold, "max_probes": args.adaptive_max_probes}
+    return AdaptiveConfig(**{key: value for key, value in given.items() if value is not None})
 
 
 def resolve_prior(choice: str) -> str:
@@ -246,6 +267,7 @@ def evaluate(args, settings, collection, materials, bags: list[Path], world: dic
         stages=stages,
         collection=collection.settings(),
         finishes=object_finishes(args.object_set, sorted(materials)),
+        adaptive=args.adaptive,
     )
     logging.info(
         "report written in %.1f s; stage times (s): %s",

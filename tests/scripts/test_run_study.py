@@ -65,8 +65,18 @@ def test_tiny_study_runs_end_to_end_and_resumes_from_its_bags_and_folds(tmp_path
         assert list(csv.DictReader(stream)) == rows
 
 
-def test_bad_study_settings_exit_2_before_anything_starts(tmp_path: Path) -> None:
-    result = run_study(tmp_path, "--preset", "tiny", "--folds", "1")
+@pytest.mark.parametrize(
+    "flags, message",
+    [
+        (("--folds", "1"), "at least 2 folds"),
+        (
+            ("--adaptive-max-probes", "0"),
+            "run_study.py: error: adaptive_max_probes must be >= 1: an episode without a probe cannot decide",
+        ),
+    ],
+)
+def test_bad_study_settings_exit_2_before_anything_starts(tmp_path: Path, flags, message) -> None:
+    result = run_study(tmp_path, "--preset", "tiny", *flags)
     assert result.returncode == 2
-    assert "at least 2 folds" in result.stdout
+    assert message in result.stdout
     assert not (tmp_path / "bags").exists()

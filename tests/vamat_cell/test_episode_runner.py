@@ -261,7 +261,20 @@ def test_an_abort_stops_the_next_call() -> None:
 
 def test_the_configs_defaults_are_the_studys_counts_and_bad_values_are_refused() -> None:
     config = OrchestratorConfig()
-    assert config.counts == {"attention": SampleCounts(4, 4), "random": SampleCounts(6, 6)}
+    assert config.counts == {"attention": SampleCounts(4, 4), "random": SampleCounts(6, 6),
+                             "adaptive": SampleCounts(4, 4)}
+    assert config.strategies == ("attention", "random")  # adaptive runs when asked for
     assert config.queue_depth == 3 and OrchestratorConfig(concurrent_sensing=False).queue_depth == 1
     with pytest.raises(ValueError, match="max_attempts"):
         OrchestratorConfig(max_attempts=0)
+
+
+def test_an_adaptive_budget_of_zero_is_refused_with_a_clear_message() -> None:
+    with pytest.raises(ValueError) as error:
+        OrchestratorConfig(strategies=("adaptive",), adaptive_max_probes=0)
+    assert str(error.value) == ("adaptive_max_probes must be >= 1: an episode without a probe cannot decide "
+                                "(got 0)")
+    with pytest.raises(ValueError, match="probe costs must be positive"):
+        OrchestratorConfig(cost_touch_s=0.0)
+    with pytest.raises(ValueError, match="needs wait_for_decision"):
+        OrchestratorConfig(strategies=("adaptive",), wait_for_decision=False)

@@ -42,3 +42,12 @@ def test_bad_plans_are_refused(objects: list[str], strategies: list[str], match:
 def test_zero_counts_are_refused() -> None:
     with pytest.raises(ValueError, match="positive"):
         plan_episodes(["a"], ["random"], {"random": SampleCounts(0, 6)}, run_seed=0)
+
+
+def test_adaptive_probes_the_attention_plan_with_the_attention_episodes_seeds() -> None:
+    counts = {**COUNTS, "adaptive": SampleCounts(4, 4)}
+    attention, adaptive = plan_episodes(["a"], ["attention", "adaptive"], counts, run_seed=3)
+    assert adaptive.episode_id == "a:adaptive" and adaptive.plan_strategy == "attention"
+    assert adaptive.seed == attention.seed
+    assert adaptive.sample_seed("touch", 2) == attention.sample_seed("touch", 2)
+    assert attention.plan_strategy == "attention"

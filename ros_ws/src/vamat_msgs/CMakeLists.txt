@@ -9,11 +9,13 @@ find_package(sensor_msgs REQUIRED)
 find_package(shape_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/AdaptiveStep.msg"
   "msg/AudioClip.msg"
   "msg/EpisodeEvent.msg"
   "msg/InterestPoints.msg"
   "msg/MaterialDecision.msg"
   "msg/MaterialLabel.msg"
+  "msg/MaterialPosterior.msg"
   "msg/MaterialVote.msg"
   "msg/ObjectInfo.msg"
   "msg/Sample.msg"

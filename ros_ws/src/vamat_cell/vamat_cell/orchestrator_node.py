@@ -191,7 +191,7 @@ class OrchestratorNode(Node):
         return self._callers["attention/plan"].call(
             PlanSampling.Request(
                 episode_id=spec.episode_id,
-                strategy=spec.strategy,
+                strategy=spec.plan_strategy,
                 n_views=spec.counts.n_views,
                 n_points=spec.counts.n_points,
                 seed=spec.seed,

@@ -15,10 +15,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from vamat_classify.core.adaptive import AdaptiveConfig
 from vamat_classify.core.dataset import ModalityDataset
 from vamat_classify.core.evaluation import markdown_table
 from vamat_classify.core.plots import plot_confusion_grid, plot_fold_curves, plot_intervals
 from vamat_classify.core.priors import prior_info
+from vamat_classify.study_adaptive import write_adaptive_sections
 from vamat_classify.study_results import (
     SUMMARY_COLUMNS,
     VOTES,
@@ -84,6 +86,8 @@ SECTIONS = (
     "Table 6",
     "the signal baseline",
     "Confusion matrices",
+    "Calibration",
+    "Adaptive probing",
     "Discussion",
     "The world and the settings",
 )
@@ -548,13 +552,17 @@ def write_study_report(
     stages: Mapping[str, float],
     collection: dict,
     finishes: Mapping[str, str] | None = None,
+    adaptive: AdaptiveConfig | None = None,
 ) -> Path:
     """Aggregate the finished folds and write the report, its figures and its data into ``output``.
 
-    ``finishes`` (object -> surface finish, from the simulated world) adds touch by finish.
+    ``finishes`` (object -> surface finish, from the simulated world) adds touch by finish;
+    ``adaptive`` is the stop rule and costs of the adaptive-probing section (defaults if None).
     """
     output.mkdir(parents=True, exist_ok=True)
     labels = study_labels(store, settings)
+    adaptive_lines, adaptive_metrics = write_adaptive_sections(store, settings, len(labels), output,
+                                                               adaptive or AdaptiveConfig())
     results = collect_results(store, settings, len(labels))
     differences = paired_differences(results, settings)
     init_diffs = init_differences(results, settings)
@@ -585,6 +593,7 @@ def write_study_report(
         *(prior_section(results, init_diffs, settings) if settings.prior else []),
         *figures(results, differences, settings, output, labels),
         *(finish_section(results, store, settings, finishes, output, labels) if finishes else []),
+        *adaptive_lines,
         *discussion(differences, results, settings),
         *world_section(world, stages, collection, settings),
     ]
@@ -602,6 +611,7 @@ def write_study_report(
         "samples": counts,
         "results": [plain(r) for r in results],
         "differences": [plain(d) for d in (*differences, *init_diffs)],
+        **adaptive_metrics,
     }
     (output / "metrics.json").write_text(json.dumps(metrics, indent=1))
     return output / "report.md"

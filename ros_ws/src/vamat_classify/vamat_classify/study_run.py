@@ -283,7 +283,7 @@ def provenance(data: ModalityDataset, rows: np.ndarray) -> dict:
 def network_task(
     key: TaskKey, data: ModalityDataset, parts: FoldParts, settings: StudySettings
 ) -> tuple[dict, dict]:
-    """Train one backbone on the fold; keep test probabilities and every train and test embedding."""
+    """Train one backbone on the fold; keep validation and test probabilities, train and test embeddings."""
     backbone = key.model.removesuffix(PRIOR_SUFFIX)
     weights = weights_file(Path(settings.prior), key.modality, backbone) if backbone != key.model else None
     config = recipe(
@@ -302,6 +302,7 @@ def network_task(
     model, metrics = train_network(subsets, config, preprocess, init_weights=weights, device=settings.device)
     classifier = MaterialClassifier(model, preprocess, data.label_names, key.name, settings.device)
     train_set, _ = embedding_set(classifier, subsets["train"])
+    _, val_probabilities = embedding_set(classifier, subsets["val"])  # for calibration (study_adaptive)
     started = time.perf_counter()
     test_set, probabilities = embedding_set(classifier, subsets["test"])
     metrics["test_time_s"] = time.perf_counter() - started
@@ -311,12 +312,15 @@ def network_task(
         "test_embeddings": test_set.embeddings,
         "train_embeddings": train_set.embeddings,
         "train_labels": subsets["train"].labels,
+        "val_probabilities": val_probabilities,
+        "val_labels": subsets["val"].labels,
     }
     info = {
         **metrics,
         "labels": list(data.label_names),
         "test": provenance(data, parts.test),
         "train": provenance(data, parts.train),
+        "val": provenance(data, parts.val),
         "init": initialisation_name(weights),
     }
     return arrays, info
@@ -346,6 +350,7 @@ def baseline_task(
         "labels": list(data.label_names),
         "test": provenance(data, parts.test),
         "train": provenance(data, parts.train),
+        "val": provenance(data, parts.val),
         "init": "none",
     }
     return arrays, info

@@ -7,5 +7,7 @@ string[] labels                 # material labels, in the order of probabilities
 float32[] probabilities         # fused probability per label, sums to 1
 string[] modalities             # modalities that contributed, e.g. [vision, touch, audio]
 string[] modality_predictions   # per-modality decision (majority vote), aligned with modalities
-uint32[] samples_used           # samples used per modality, aligned with modalities
-string method                   # fusion method, e.g. "feature_mlp" or "majority_vote"
+uint32[] samples_used           # samples used per modality, aligned with modalities (probes taken)
+string method                   # fusion method, e.g. "feature_mlp", "mean_probability" or "calibrated_product"
+string stop_reason              # why the episode stopped sensing (EpisodeEvent.stop_reason of its END)
+float64 cost_s                  # robot time its probes cost (EpisodeEvent.cost_s of its END)

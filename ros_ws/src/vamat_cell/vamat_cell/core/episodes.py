@@ -10,7 +10,11 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass
 
-STRATEGIES = ("attention", "random")
+STRATEGIES = ("attention", "random", "adaptive")
+DEFAULT_STRATEGIES = ("attention", "random")  # the study's; adaptive is asked for
+#: The plan a strategy probes from: adaptive chooses among the attention plan's candidates, with
+#: the attention episode's seeds, so that its samples are the ones attention would take.
+PLANNED_AS = {"adaptive": "attention"}
 
 
 @dataclass(frozen=True)
@@ -32,8 +36,13 @@ class EpisodeSpec:
     episode_id: str
     object_id: str
     strategy: str
-    counts: SampleCounts
+    counts: SampleCounts  # adaptive: its pool of candidates
     seed: int
+
+    @property
+    def plan_strategy(self) -> str:
+        """The strategy the planner is asked for."""
+        return PLANNED_AS.get(self.strategy, self.strategy)
 
     def sample_seed(self, modality: str, index: int) -> int:
         """Seed of one capture or probe (lighting, sensor noise)."""
@@ -63,6 +72,6 @@ def plan_episodes(object_ids: list[str], strategies: list[str], counts: dict[str
                 object_id=object_id,
                 strategy=strategy,
                 counts=counts[strategy],
-                seed=derive_seed(run_seed, object_id, strategy),
+                seed=derive_seed(run_seed, object_id, PLANNED_AS.get(strategy, strategy)),
             ))
     return episodes

@@ -1,15 +1,22 @@
 """The orchestrator's parameters: every default and its meaning, once (the node declares them from here).
 
 The sample counts are the study's: attention takes its top 4 viewpoints and points, random 6 of
-each (252 and 378 samples per modality over 63 objects).
+each (252 and 378 samples per modality over 63 objects). Adaptive probing chooses among the
+attention plan's candidates; its stop rule and costs default to ``vamat_classify.core.adaptive``'s.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from vamat_cell.core.episodes import STRATEGIES, SampleCounts
+from vamat_cell.core.episodes import DEFAULT_STRATEGIES, SampleCounts
 from vamat_cell.core.service_calls import RetryPolicy
+from vamat_classify.core.adaptive import (
+    DEFAULT_COSTS_S,
+    DEFAULT_MAX_PROBES,
+    DEFAULT_THRESHOLD,
+    AdaptiveConfig,
+)
 from vamat_common.parameters import described
 
 
@@ -19,12 +26,36 @@ class OrchestratorConfig:
         (), "objects to explore (ids of the scene's object set); empty: all"
     )
     strategies: tuple[str, ...] = described(
-        STRATEGIES, "sampling strategies; each object is explored once per strategy: attention, random"
+        DEFAULT_STRATEGIES,
+        "sampling strategies; each object is explored once per strategy: attention, random, adaptive",
     )
     attention_views: int = described(4, "viewpoints the attention strategy captures per object")
     attention_points: int = described(4, "points the attention strategy touches and strikes per object")
     random_views: int = described(6, "viewpoints the random strategy captures per object")
     random_points: int = described(6, "points the random strategy touches and strikes per object")
+    adaptive_views: int = described(4, "viewpoints adaptive may choose from (the attention plan's best)")
+    adaptive_points: int = described(4, "points adaptive may touch and strike (the most salient)")
+    adaptive_threshold: float = described(
+        DEFAULT_THRESHOLD, "adaptive stops when the fusion's top probability reaches this"
+    )
+    adaptive_max_probes: int = described(
+        DEFAULT_MAX_PROBES, "adaptive stops after this many probes (12: attention's 4 + 4 + 4)"
+    )
+    adaptive_max_cost_s: float = described(
+        0.0, "adaptive stops when no probe fits this much robot time, s (0: no cost budget)"
+    )
+    cost_vision_s: float = described(
+        DEFAULT_COSTS_S["vision"], "robot time of one view: move the camera, capture (no contact), s"
+    )
+    cost_touch_s: float = described(
+        DEFAULT_COSTS_S["touch"], "robot time of one press: slow approach to the force, hold, retract, s"
+    )
+    cost_audio_s: float = described(
+        DEFAULT_COSTS_S["audio"], "robot time of one strike: approach, strike, record 2 s, retract, s"
+    )
+    posterior_timeout_s: float = described(
+        30.0, "adaptive: longest wait for the fusion's posterior after a probe, s"
+    )
     run_seed: int = described(0, "seeds every plan, capture and probe of the run")
     touch_force_n: float = described(10.0, "tactile pressing force, N")
     strike_force_n: float = described(5.0, "impact force of the striker, N")
@@ -59,13 +90,29 @@ class OrchestratorConfig:
             raise ValueError("forces and timeouts must be positive")
         for counts in self.counts.values():
             counts.validate()
+        _ = self.adaptive  # building it refuses a probe budget of 0, a bad threshold or cost
+        if "adaptive" in self.strategies and not self.wait_for_decision:
+            raise ValueError("the adaptive strategy needs wait_for_decision: it decides by the posterior")
+        if self.posterior_timeout_s <= 0:
+            raise ValueError("posterior_timeout_s must be positive")
 
     @property
     def counts(self) -> dict[str, SampleCounts]:
         return {
             "attention": SampleCounts(self.attention_views, self.attention_points),
             "random": SampleCounts(self.random_views, self.random_points),
+            "adaptive": SampleCounts(self.adaptive_views, self.adaptive_points),
         }
+
+    @property
+    def adaptive(self) -> AdaptiveConfig:
+        """The adaptive stop rule and costs (refuses a budget of 0 and costs that are not positive)."""
+        return AdaptiveConfig(
+            threshold=self.adaptive_threshold,
+            max_probes=self.adaptive_max_probes,
+            max_cost_s=self.adaptive_max_cost_s,
+            costs_s={"vision": self.cost_vision_s, "touch": self.cost_touch_s, "audio": self.cost_audio_s},
+        )
 
     @property
     def retry_policy(self) -> RetryPolicy:

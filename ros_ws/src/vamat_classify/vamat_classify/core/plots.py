@@ -126,3 +126,42 @@ def plot_intervals(rows: Sequence[tuple[str, float, float, float]], title: str, 
     axis.set_title(title)
     axis.grid(axis="x", alpha=0.3)
     return save(figure, path, dpi=80)
+
+
+def plot_reliability(panels: Sequence[tuple[str, Sequence[tuple[str, np.ndarray, np.ndarray]]]], title: str,
+                     path: Path) -> Path:
+    """Plot reliability diagrams: per panel, (name, bin confidence, bin accuracy) lines and the diagonal."""
+    figure, axes = plt.subplots(1, len(panels), figsize=(3.6 * len(panels), 3.6), squeeze=False)
+    for axis, (name, lines) in zip(axes[0], panels, strict=True):
+        axis.plot([0, 1], [0, 1], color="black", linewidth=0.8, linestyle=":", label="calibrated")
+        for label, confidence, accuracy in lines:
+            used = np.isfinite(confidence)
+            axis.plot(confidence[used], accuracy[used], marker="o", label=label)
+        axis.set_xlim(0, 1)
+        axis.set_ylim(0, 1)
+        axis.set_xlabel("confidence (top probability)")
+        axis.set_ylabel("accuracy")
+        axis.set_title(name)
+        axis.grid(alpha=0.3)
+        axis.legend(fontsize=7)
+    figure.suptitle(title)
+    return save(figure, path, dpi=80)
+
+
+def plot_budget_curves(curves: Sequence[tuple[str, *tuple[np.ndarray, ...]]], title: str, path: Path) -> Path:
+    """Plot accuracy against probes and against cost: (name, probes, cost, mean, low, high) per strategy."""
+    figure, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for name, probes, cost, mean, low, high in curves:
+        for axis, x in ((axes[0], probes), (axes[1], cost)):
+            line, = axis.plot(x, mean, marker="o", label=name)
+            finite = np.isfinite(low) & np.isfinite(high)
+            axis.fill_between(x[finite], low[finite], high[finite], color=line.get_color(), alpha=0.15)
+    for axis, xlabel in ((axes[0], "probes per object"), (axes[1], "mean cost per object (s)")):
+        axis.set_xlabel(xlabel)
+        axis.set_ylabel("accuracy")
+        axis.set_ylim(0, 1)
+        axis.grid(alpha=0.3)
+        axis.legend(fontsize=8)
+    axes[0].xaxis.set_major_locator(MaxNLocator(integer=True))
+    figure.suptitle(title)
+    return save(figure, path, dpi=80)
