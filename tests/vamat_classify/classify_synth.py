@@ -144,6 +144,7 @@ def write_synthetic_bag(path: Path, *, objects_per_material: int = 3, samples_pe
                         n = samples_per_modality * event
                         msg = store.types["vamat_msgs/msg/EpisodeEvent"](
                             header=_header(store, stamp), episode_id=episode_id, object_id=object_id,
-                            strategy=strategy, event=event, n_vision=n, n_touch=n, n_audio=n, message="")
+                            strategy=strategy, event=event, n_vision=n, n_touch=n, n_audio=n, message="",
+                            stop_reason="plan" if event == 1 else "", cost_s=0.0)
                         writer.write(conns["episode"], stamp, store.serialize_cdr(msg, msg.__msgtype__))
     return truth

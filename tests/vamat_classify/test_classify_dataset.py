@@ -110,7 +110,7 @@ def test_a_bag_is_read_with_its_own_schemas_and_namespace(tmp_path: Path) -> Non
         episode = writer.add_connection("/cell7/cell/episode", "vamat_msgs/msg/EpisodeEvent", typestore=store)
         event = store.types["vamat_msgs/msg/EpisodeEvent"](
             header=header, episode_id="e", object_id="o", strategy="random", event=0, n_vision=0, n_touch=0,
-            n_audio=0, message="", future_field=1.5)
+            n_audio=0, message="", stop_reason="", cost_s=0.0, future_field=1.5)
         writer.write(episode, 1, store.serialize_cdr(event, event.__msgtype__))
     assert all(len(d) == 0 for d in read_bag(tmp_path / "bag").values())  # no samples, no failure
     with BagReader(tmp_path / "bag") as reader:
