@@ -3,6 +3,7 @@
 
     python3 scripts/run_cell.py                  # the main job on study63: collect, train, evaluate
     python3 scripts/run_cell.py --quick          # the same on 3 objects per material, small models
+    python3 scripts/run_cell.py --quick --adaptive           # and adaptive probing beside them
     python3 scripts/run_cell.py --replay bags/<run>          # replay a bag through the classifiers
     python3 scripts/run_cell.py --serve          # nodes only, no episodes (Foxglove, manual calls)
     python3 scripts/run_cell.py --config my_cell.yaml --set camera.width=320 --run-id trial-1
@@ -63,6 +64,9 @@ def get_args_parser() -> argparse.ArgumentParser:
     job.add_argument("--object-set", default="study63",
                      help="packaged object set name or manifest path (default: study63)")
     job.add_argument("--seed", type=int, default=0, help="seeds the split, every episode and the training")
+    job.add_argument("--adaptive", action="store_true",
+                     help="also explore each held-out object adaptively: probes chosen by expected "
+                          "information per second until the fusion is sure (orchestrator.adaptive_*)")
     job.add_argument("--epochs", type=int, default=None,
                      help="training epochs per modality (default: 12, --quick: 3)")
     job.add_argument("--input-size", default="cpu", choices=["cpu", "224"],
@@ -121,6 +125,7 @@ def main(args: argparse.Namespace) -> int:
             epochs=args.epochs or (3 if args.quick else model_store.DEFAULT_EPOCHS),
             input_size=args.input_size,
             models_dir=args.models_dir, retrain=args.retrain, prior=job_prior(args),
+            evaluated=(*main_job.JobConfig.strategies, *(("adaptive",) if args.adaptive else ())),
         )
         return main_job.run_main_job(job, options).exit_code
     except (launcher.CellConfigError, WorldTruthError) as error:

@@ -3,9 +3,10 @@
 A module fixture collects a few random episodes on training objects with the collection cell
 (no classifiers) and trains tiny models from that bag (1 epoch, cpu input size): accuracy is
 poor by design, what is tested is the plumbing. The live run then explores three other objects
-with both strategies through every node of the installed cell.yaml, and its bag must tie every
-sample to its vote and every episode to one decision; replaying that bag with the same models
-must decide the same. The robustness tests run the collection cell: a simulator SIGKILLed while
+with both strategies and adaptively through every node of the installed cell.yaml, and its bag
+must tie every sample to its vote, every episode to one decision and every adaptive probe to a
+recorded step; replaying that bag with the same models must decide the same and reproduce every
+adaptive step. The robustness tests run the collection cell: a simulator SIGKILLed while
 episodes run is reported and respawned and the run still ends, and SIGINT during start-up,
 episodes or shutdown stops every node and leaves a readable bag.
 """
@@ -36,6 +37,7 @@ from cell_runs import (
 from rosbags.rosbag2 import Reader
 from service_msgs.msg import ServiceEventInfo
 
+from vamat_cell.core.adaptive_replay import STEP_TYPE, messages, recorded_action, redecide
 from vamat_cell.core.run_report import episode_results
 from vamat_cell.main_job import model_settings
 from vamat_common.bag_reader import BagReader
@@ -45,6 +47,7 @@ pytestmark = [pytest.mark.graph, pytest.mark.timeout(900)]
 TRAIN_OBJECTS = ["study63_002", "study63_003", "study63_004", "study63_005"]  # steel, ceramic, plastic, wood
 LIVE_OBJECTS = ["study63_000", "study63_001", "study63_009"]  # polycarbonate, plastic, polycarbonate
 STRATEGIES = ["attention", "random"]
+LIVE_STRATEGIES = [*STRATEGIES, "adaptive"]
 MODALITIES = ("vision", "touch", "audio")
 RUN_TIMEOUT_S = 420.0  # one run_cell.py run on a loaded 2-core machine, start-up included
 
@@ -79,7 +82,7 @@ def live(tmp_path_factory: pytest.TempPathFactory) -> LiveRun:
     cell = write_cell_config(cwd / "cell.yaml")
     settings = [flag for setting in model_settings(models) for flag in ("--set", setting)]
     run = run_cell(cwd, ["--config", str(cell), "--run-id", "live",
-                         *episode_settings(LIVE_OBJECTS, STRATEGIES), *settings], RUN_TIMEOUT_S)
+                         *episode_settings(LIVE_OBJECTS, LIVE_STRATEGIES), *settings], RUN_TIMEOUT_S)
     return LiveRun(cwd, models, cwd / "bags" / "collect", cwd / "bags" / "live", run.output())
 
 
@@ -87,7 +90,7 @@ def live(tmp_path_factory: pytest.TempPathFactory) -> LiveRun:
 def test_the_bag_holds_every_episode_from_its_first_call(live: LiveRun, run: str) -> None:
     """The recorder records the graph's topics before the first episode starts: nothing early is lost."""
     bag, objects = (live.collection_bag, TRAIN_OBJECTS) if run == "collect" else (live.bag, LIVE_OBJECTS)
-    strategies = ["random"] if run == "collect" else STRATEGIES
+    strategies = ["random"] if run == "collect" else LIVE_STRATEGIES
     loads = read_bag(bag).services["scene/load_object"]
     for event_type in (ServiceEventInfo.REQUEST_RECEIVED, ServiceEventInfo.RESPONSE_SENT):
         calls = [event for _, event in loads if event.info.event_type == event_type]
@@ -102,7 +105,7 @@ def test_the_bag_holds_every_episode_from_its_first_call(live: LiveRun, run: str
 
 def test_a_cell_run_decides_every_object_and_its_bag_is_consistent(live: LiveRun) -> None:
     contents = read_bag(live.bag)
-    expected = [f"{object_id}:{strategy}" for object_id in LIVE_OBJECTS for strategy in STRATEGIES]
+    expected = [f"{object_id}:{strategy}" for object_id in LIVE_OBJECTS for strategy in LIVE_STRATEGIES]
     assert contents.episode_ids() == expected, live.output
     decisions = {decision.episode_id: decision for decision in contents.decisions}
     assert len(contents.decisions) == len(expected) and sorted(decisions) == sorted(expected)
@@ -112,7 +115,8 @@ def test_a_cell_run_decides_every_object_and_its_bag_is_consistent(live: LiveRun
         assert [event.event for event in events] == [START, END], (episode_id, events)
         end = events[-1]
         counts = {"vision": end.n_vision, "touch": end.n_touch, "audio": end.n_audio}
-        assert min(counts.values()) >= 1, (episode_id, counts)
+        adaptive = episode_id.endswith(":adaptive")
+        assert (sum if adaptive else min)(counts.values()) >= 1, (episode_id, counts)
         for modality in MODALITIES:
             samples = [s for s in contents.samples[modality] if s.episode_id == episode_id]
             assert sorted(s.index for s in samples) == list(range(counts[modality])), (episode_id, modality)
@@ -122,7 +126,11 @@ def test_a_cell_run_decides_every_object_and_its_bag_is_consistent(live: LiveRun
             assert indices == list(range(counts[modality])), (episode_id, modality)
             assert all(v.predicted == v.labels[int(np.argmax(v.probabilities))] for v in votes)
         decision = decisions[episode_id]
-        assert dict(zip(decision.modalities, decision.samples_used, strict=True)) == counts
+        assert dict(zip(decision.modalities, decision.samples_used, strict=True)) == {
+            m: n for m, n in counts.items() if n}
+        assert (decision.stop_reason, decision.cost_s) == (end.stop_reason, end.cost_s)
+        assert decision.stop_reason in (("confident", "budget", "exhausted") if adaptive else ("plan",))
+        assert decision.method == "calibrated_product" if adaptive else decision.method == "feature_mlp"
         assert decision.predicted in decision.labels
         assert sum(decision.probabilities) == pytest.approx(1.0, abs=1e-4)
 
@@ -133,6 +141,26 @@ def test_a_cell_run_decides_every_object_and_its_bag_is_consistent(live: LiveRun
     assert [(r.episode_id, r.outcome) for r in results] == [(e, "decided") for e in expected]
     assert all(r.truth is not None and set(r.modality_predictions) == set(MODALITIES) for r in results)
     assert all(f"{m}_classifier" in live.output for m in MODALITIES)
+
+
+def test_every_adaptive_probe_follows_a_recorded_step_of_the_policy(live: LiveRun) -> None:
+    contents = read_bag(live.bag)
+    steps = messages(live.bag, STEP_TYPE)
+    for object_id in LIVE_OBJECTS:
+        episode_id = f"{object_id}:adaptive"
+        own = [s for s in steps if s.episode_id == episode_id]
+        end = contents.events_of(episode_id)[-1]
+        probes = end.n_vision + end.n_touch + end.n_audio
+        assert [s.step for s in own] == list(range(probes + 1))
+        assert [s.action for s in own] == ["probe"] * probes + ["stop"]
+        assert own[-1].stop_reason == end.stop_reason
+        assert own[-1].spent_cost_s == pytest.approx(end.cost_s)
+        for step in own[:-1]:  # each probe is the sample of its modality's next index and plan rank
+            taken = {"vision": step.n_vision, "touch": step.n_touch, "audio": step.n_audio}[step.modality]
+            assert step.candidate == taken
+        assert all(redecide(step) == recorded_action(step) for step in own)
+        assert own[0].probabilities == pytest.approx([1 / len(own[0].labels)] * len(own[0].labels))
+        assert max(own[0].expected_gain_bits) > 0  # the tiny models' validation confusion tells something
 
 
 def test_the_live_bag_decodes_with_foxglove_readers(live: LiveRun) -> None:
@@ -164,7 +192,11 @@ def test_replaying_the_live_bag_decides_what_the_live_run_decided(live: LiveRun)
     output = run.output()
     assert f"replay of {live.bag}" in output
     assert all(episode_id in output for episode_id in recorded)
-    assert all(f"accuracy {strategy}: fusion" in output for strategy in STRATEGIES)
+    assert all(f"accuracy {strategy}: fusion" in output for strategy in LIVE_STRATEGIES)
+    steps = len(messages(live.bag, STEP_TYPE))
+    assert (f"adaptive steps: {steps} of {steps} decisions of {len(LIVE_OBJECTS)} episodes reproduced by the "
+            f"policy; {steps} of {steps} posteriors recomputed from the replay's votes") in output
+    assert "; 0 episodes decided otherwise" in output
 
 
 def test_a_killed_simulator_is_reported_and_respawned_and_the_run_goes_on(tmp_path: Path) -> None:

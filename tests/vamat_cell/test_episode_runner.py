@@ -28,6 +28,7 @@ class FakeSensing:
         self.fail = fail or {}
         self.decision = decision
         self.log: list[tuple] = []
+        self.stops: list[tuple[str, float]] = []  # each event's stop reason and cost
         self.lock = threading.Lock()
 
     def load_object(self, spec: EpisodeSpec) -> None:
@@ -49,8 +50,10 @@ class FakeSensing:
         with self.lock:
             self.log.append(("sample", sample))
 
-    def publish_event(self, spec: EpisodeSpec, event: EpisodeEventKind, counts, message: str) -> None:
+    def publish_event(self, spec: EpisodeSpec, event: EpisodeEventKind, counts, message: str,
+                      stop_reason: str = "", cost_s: float = 0.0) -> None:
         self.log.append(("event", event, dict(counts), message))
+        self.stops.append((stop_reason, cost_s))
 
     def wait_for_decision(self, episode_id: str) -> str | None:
         if self.decision == LOST_DECIDER:
@@ -88,6 +91,7 @@ def test_an_episode_starts_loads_senses_ends_and_is_decided(concurrent: bool) ->
         (EpisodeEventKind.START, {"vision": 0, "touch": 0, "audio": 0}, ""),
         (EpisodeEventKind.END, {"vision": 2, "touch": 3, "audio": 3}, ""),
     ]
+    assert sensing.stops[-1] == ("plan", 2 * 1.0 + 3 * 4.0 + 3 * 3.0)  # every planned sample, by cost
 
 
 def test_a_failing_modality_aborts_the_episode_with_its_reason_and_what_was_taken() -> None:

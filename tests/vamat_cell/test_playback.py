@@ -45,6 +45,8 @@ class RunEpisode:
     modality_predictions: tuple[str, str, str] = ("wood", "wood", "wood")
     aborted: bool = False
     n_samples: int = 2
+    stop_reason: str = "plan"
+    cost_s: float = 16.0
 
     @property
     def episode_id(self) -> str:
@@ -131,7 +133,9 @@ def write_run_bag(path: Path, episodes: list[RunEpisode], seed: int = 0, with_tr
                 write("/fusion/decision", MaterialDecision(
                     episode_id=episode.episode_id, predicted=episode.predicted, method="feature_mlp",
                     modalities=["vision", "touch", "audio"],
-                    modality_predictions=list(episode.modality_predictions)))
+                    modality_predictions=list(episode.modality_predictions),
+                    samples_used=[episode.n_samples] * 3, stop_reason=episode.stop_reason,
+                    cost_s=episode.cost_s))
     return bag
 
 

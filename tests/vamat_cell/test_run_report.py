@@ -67,3 +67,16 @@ def test_table_lists_every_episode_and_the_accuracy(live_bag: Path) -> None:
                                 "ceramic", "WRONG"]
     assert "accuracy attention: fusion 2/2 (100.0 %), 1 undecided; vision 1/2" in table
     assert "aborted pan_2:random" in table
+
+
+def test_the_accuracy_lines_give_probes_cost_and_why_adaptive_episodes_stopped(tmp_path: Path) -> None:
+    episodes = [*EPISODES,
+                RunEpisode("mug_1", "adaptive", "ceramic", "ceramic", n_samples=1, stop_reason="confident",
+                           cost_s=8.0),
+                RunEpisode("pan_2", "adaptive", "iron", "steel", n_samples=4, stop_reason="budget",
+                           cost_s=32.0)]
+    table = format_table(episode_results([write_run_bag(tmp_path / "run", episodes).path]))
+    assert "accuracy adaptive: fusion 1/2 (50.0 %)" in table
+    assert "; 7.5 probes, 20.0 s per episode; stopped budget 1, confident 1" in table
+    assert "accuracy attention: fusion 2/2 (100.0 %), 1 undecided; vision 1/2 (50.0 %)" in table
+    assert "6.0 probes, 16.0 s per episode\n" in table  # fixed plans stop by their plan: no reasons

@@ -70,3 +70,42 @@ def test_feature_mlp_fuses_when_every_modality_voted() -> None:
     fuser.add_vote("f", vote("vision", 0, 1))  # audio missing: falls back
     fuser.end("f", {"vision": 1}, 0.0)
     assert fuser.decide("f").method == "mean_probability"
+
+
+def test_an_adaptive_episode_has_a_posterior_by_counts_whatever_the_order_of_its_votes() -> None:
+    from vamat_classify.core.adaptive import LikelihoodModel, posterior
+
+    sharp = LikelihoodModel.from_counts(np.eye(len(LABELS)) * 20)
+    votes = [vote("vision", 0, 2), vote("touch", 1, 3), vote("touch", 0, 2), vote("audio", 0, 2)]
+    seen = []
+    for order in (votes, votes[::-1]):
+        fuser = EpisodeFuser(LABELS, likelihoods={"vision": sharp})
+        fuser.start("e", "adaptive")
+        first = fuser.posterior("e")
+        assert first.counts == {"vision": 0, "touch": 0, "audio": 0}
+        assert np.allclose(first.probabilities, 1 / 6) and first.gains["touch"] == 0.0
+        assert 1.0 < first.gains["vision"] < np.log2(6)  # a vote right 81 % of the time, 6 materials
+        assert fuser.posterior("e") is None  # nothing new
+        posteriors = []
+        for v in order:
+            fuser.add_vote("e", v)
+            posteriors.append(fuser.posterior("e"))
+        seen.append({tuple(p.counts.values()): p.probabilities for p in posteriors if p is not None})
+        fuser.end("e", {"vision": 1, "touch": 2, "audio": 1}, 0.0, stop_reason="confident", cost_s=12.0)
+        decision = fuser.decide("e")
+        assert decision.method == "calibrated_product" and decision.stop_reason == "confident"
+        assert decision.cost_s == 12.0 and decision.samples_used == (1, 2, 1)  # audio, touch, vision
+        assert np.allclose(decision.probabilities, posterior([v.probabilities for v in votes], 6))
+    # touch 1 before touch 0 holds the posterior at touch 0 votes: the counts name a prefix
+    assert np.allclose(seen[0][(1, 2, 1)], seen[1][(1, 2, 1)])
+    assert (1, 0, 0) in seen[0] and (0, 0, 1) in seen[1] and (0, 1, 0) not in seen[1]
+
+
+def test_fixed_episodes_have_no_posterior_and_keep_their_fusion() -> None:
+    fuser = EpisodeFuser(LABELS)
+    fuser.start("e", "attention")
+    fuser.add_vote("e", vote("vision", 0, 2))
+    assert fuser.posterior("e") is None
+    fuser.end("e", {"vision": 1}, 0.0, stop_reason="plan", cost_s=1.0)
+    decision = fuser.decide("e")
+    assert decision.method == "mean_probability" and decision.stop_reason == "plan"

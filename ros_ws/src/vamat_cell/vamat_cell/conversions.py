@@ -1,25 +1,53 @@
-"""Build the cell's messages (episode events, samples) from core episode values."""
+"""Build the cell's messages (episode events, samples, adaptive steps) from core episode values."""
 
 from __future__ import annotations
 
+import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Pose, Vector3
 from sensor_msgs.msg import Image
 
+from vamat_cell.core.adaptive_episode import PosteriorView, Step
 from vamat_cell.core.episodes import EpisodeSpec
-from vamat_msgs.msg import AudioClip, EpisodeEvent, Sample
+from vamat_classify.core.adaptive import MODALITIES, AdaptiveConfig, Probe
+from vamat_msgs.msg import AdaptiveStep, AudioClip, EpisodeEvent, MaterialPosterior, Sample
 
 OBJECT_FRAME = "object"
 
 
 def episode_event(spec: EpisodeSpec, event: int, counts: dict[str, int], message: str,
-                  stamp: Time) -> EpisodeEvent:
+                  stamp: Time, stop_reason: str = "", cost_s: float = 0.0) -> EpisodeEvent:
     msg = EpisodeEvent(episode_id=spec.episode_id, object_id=spec.object_id, strategy=spec.strategy,
-                       event=event, message=message)
+                       event=event, message=message, stop_reason=stop_reason, cost_s=float(cost_s))
     msg.header.stamp = stamp
     msg.n_vision = counts.get(Sample.MODALITY_VISION, 0)
     msg.n_touch = counts.get(Sample.MODALITY_TOUCH, 0)
     msg.n_audio = counts.get(Sample.MODALITY_AUDIO, 0)
+    return msg
+
+
+def posterior_view(msg: MaterialPosterior) -> PosteriorView:
+    return PosteriorView(tuple(msg.labels), np.asarray(msg.probabilities, np.float64),
+                         dict(zip(msg.modalities, (float(g) for g in msg.expected_gain_bits), strict=True)))
+
+
+def adaptive_step(spec: EpisodeSpec, step: Step, config: AdaptiveConfig, stamp: Time) -> AdaptiveStep:
+    """Record one decision: its inputs (counts, posterior, gains, costs, what is left) and its action."""
+    msg = AdaptiveStep(episode_id=spec.episode_id, step=step.step, threshold=float(config.threshold),
+                       max_probes=config.max_probes, max_cost_s=float(config.max_cost_s),
+                       spent_cost_s=float(step.spent_cost_s))
+    msg.header.stamp = stamp
+    msg.n_vision, msg.n_touch, msg.n_audio = (step.counts[m] for m in MODALITIES)
+    msg.labels = list(step.posterior.labels)
+    msg.probabilities = step.posterior.probabilities.astype(np.float32)
+    msg.modalities = list(MODALITIES)
+    msg.expected_gain_bits = np.array([step.posterior.gains.get(m, 0.0) for m in MODALITIES], np.float32)
+    msg.cost_s = [float(config.costs_s[m]) for m in MODALITIES]
+    msg.candidates_left = [int(step.candidates_left[m]) for m in MODALITIES]
+    if isinstance(step.action, Probe):
+        msg.action, msg.modality, msg.candidate = "probe", step.action.modality, step.action.rank
+    else:
+        msg.action, msg.stop_reason = "stop", step.action.reason
     return msg
 
 

@@ -25,6 +25,7 @@ from pathlib import Path
 
 from vamat_cell import launcher
 from vamat_cell.collection import collect, episode_settings
+from vamat_cell.core.adaptive_replay import check_replay
 from vamat_cell.core.episode_progress import EpisodeProgress
 from vamat_cell.core.playback import PlaybackError, check_replayable
 from vamat_cell.core.run_report import EpisodeResult, episode_results, format_table
@@ -56,8 +57,9 @@ class JobConfig:
     input_size: str = DEFAULT_INPUT_SIZE  # "cpu" (112 px, 64 mel bands) or "224" (the paper's input size)
     models_dir: Path = MODELS_DIR  # trained models, one folder per split and training setting
     retrain: bool = False  # train again even when matching models exist
-    strategies: tuple[str, ...] = ("attention", "random")
+    strategies: tuple[str, ...] = ("attention", "random")  # collected for training
     prior: Path | None = None  # the backbones' initial weights (a prior folder); None: from scratch
+    evaluated: tuple[str, ...] = ("attention", "random")  # run on the held-out objects (or adaptive)
 
     def models_key(self, train_objects: list[str]) -> str:
         """Identify the models trained on these objects with these settings."""
@@ -69,6 +71,7 @@ class JobConfig:
             "fusion_epochs": self.fusion_epochs,
             "input_size": self.input_size,
             "strategies": list(self.strategies),
+            "calibrated": True,  # checkpoints carry their temperature and validation confusion
             **({"prior": self.prior.name} if self.prior else {}),
         }
         digest = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:12]
@@ -156,9 +159,8 @@ def evaluate(config: JobConfig, base: launcher.LaunchOptions, held_out: list[str
     """Run the whole cell with the trained models on the held-out objects and report."""
     from vamat_cell.report import write_report
 
-    options = dataclasses.replace(
-        base, settings=(*job_episode_settings(config, held_out), *model_settings(models), *base.settings)
-    )
+    episodes = episode_settings(config.object_set, held_out, config.evaluated, config.seed)
+    options = dataclasses.replace(base, settings=(*episodes, *model_settings(models), *base.settings))
     plan = launcher.prepare(options)
     logger.info("stage 3/3: evaluating on %d held-out objects into %s", len(held_out), plan.bag_path)
     options, progress = with_progress(options, "evaluating")
@@ -216,4 +218,10 @@ def replay(options: launcher.LaunchOptions, replayed_bag: Path, models: Path | N
         logger.error("no report: %s", error)
         return code or launcher.EXIT_FAILED
     print(f"\nreplay of {replayed_bag}:\n{format_table(results)}\nbag: {plan.bag_path}")
+    check = check_replay(replayed_bag, plan.bag_path)
+    if check.steps:
+        print(check.summary())
+        if not check.reproduced:
+            logger.error("the replay did not reproduce the adaptive run's decisions")
+            return code or launcher.EXIT_FAILED
     return code

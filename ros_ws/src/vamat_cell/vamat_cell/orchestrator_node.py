@@ -2,7 +2,10 @@
 
 An episode loads an object, asks the attention node for a plan (attention or random), captures
 views at the planned viewpoints, probes touch and strikes audio at the planned points, publishes
-every result as a ``Sample``, and waits for the fused decision (``core.episode_runner``). The
+every result as a ``Sample``, and waits for the fused decision (``core.episode_runner``). An
+adaptive episode probes the attention plan's candidates one at a time, each chosen on the
+fusion's posterior of the samples so far (``fusion/posterior``), and records every decision on
+``cell/adaptive/steps`` (``core.adaptive_episode``). The
 episodes run in the main thread and call services asynchronously, while an executor in another
 thread serves the responses; a failed call is retried a bounded number of times
 (``core.service_calls``; a request lost to a crashed server is sent again as soon as the
@@ -33,6 +36,7 @@ from rclpy.node import Node
 from std_srvs.srv import Trigger
 
 from vamat_cell import conversions
+from vamat_cell.core.adaptive_episode import PosteriorView, Step
 from vamat_cell.core.decisions import DecisionBoard
 from vamat_cell.core.episode_runner import (
     MODALITIES,
@@ -46,10 +50,11 @@ from vamat_cell.core.orchestrator_config import OrchestratorConfig
 from vamat_cell.core.service_calls import EpisodeAbortedError, RetryingCaller
 from vamat_cell.graph_readiness import Listeners, endpoints, wait_for_listeners
 from vamat_cell.spinning import SpinningThread
+from vamat_classify.core.adaptive import AdaptiveConfig
 from vamat_common.nodes import declare_parameters
 from vamat_common.parameters import config_from_parameters, parameter_table
 from vamat_common.qos import CELL_STREAM, SERVICES, VOTES_INPUT
-from vamat_msgs.msg import EpisodeEvent, MaterialDecision, Sample
+from vamat_msgs.msg import AdaptiveStep, EpisodeEvent, MaterialDecision, MaterialPosterior, Sample
 from vamat_msgs.srv import CaptureView, ImpactProbe, ListObjects, LoadObject, PlanSampling, TactileProbe
 
 #: The services an episode calls, with their types.
@@ -79,6 +84,7 @@ class OrchestratorNode(Node):
             concurrent_sensing=self.config.concurrent_sensing,
             wait_for_decision=self.config.wait_for_decision,
             warn=self.get_logger().warning,
+            adaptive=self.config.adaptive,
         )
         group = ReentrantCallbackGroup()
         clients = {name: self.create_client(srv_type, name, qos_profile=SERVICES, callback_group=group)
@@ -99,14 +105,25 @@ class OrchestratorNode(Node):
         self._sample_pubs = {
             m: self.create_publisher(Sample, f"cell/samples/{m}", CELL_STREAM) for m in MODALITIES
         }
+        self._step_pub = self.create_publisher(AdaptiveStep, "cell/adaptive/steps", CELL_STREAM)
         self._decisions = DecisionBoard()
+        self._posteriors = DecisionBoard()  # keyed by episode and counts (posterior_key)
         spinning.on_stop(self._decisions.close)  # a signal's shutdown ends the wait for a decision
+        spinning.on_stop(self._posteriors.close)
         self._deciders_at_start: frozenset[bytes] = frozenset()  # the fusion nodes when the episode began
         self._listening: dict[str, frozenset[bytes]] = {}  # the listeners' subscriptions we waited for
         self.create_subscription(
             MaterialDecision,
             "fusion/decision",
             lambda msg: self._decisions.post(msg.episode_id, msg),
+            VOTES_INPUT,
+            callback_group=group,
+        )
+        self.create_subscription(
+            MaterialPosterior,
+            "fusion/posterior",
+            lambda msg: self._posteriors.post(
+                posterior_key(msg.episode_id, (msg.n_vision, msg.n_touch, msg.n_audio)), msg),
             VOTES_INPUT,
             callback_group=group,
         )
@@ -201,61 +218,86 @@ class OrchestratorNode(Node):
 
     def sample_streams(self, spec: EpisodeSpec, plan: PlanSampling.Response) -> dict[str, Iterable[Sample]]:
         """The planned captures and probes of every modality, each answer made into its Sample."""
-        touch_force, strike_force = self.config.touch_force_n, self.config.strike_force_n
-        inward = [conversions.inward(normal) for normal in plan.interest_points.normals]
-        points = list(zip(plan.interest_points.points, inward, strict=True))
-        seed = spec.sample_seed
-
-        def probes(srv_type: Any, modality: str, force_n: float) -> list[Any]:
-            return [
-                srv_type.Request(
-                    point=point,
-                    direction=direction,
-                    force_n=force_n,
-                    seed=seed(modality, index),
-                    object_id=spec.object_id,
-                )
-                for index, (point, direction) in enumerate(points)
-            ]
-
-        requests = {
-            "vision": [
-                CaptureView.Request(camera_pose=pose, seed=seed("vision", index), object_id=spec.object_id)
-                for index, pose in enumerate(plan.viewpoints.poses)
-            ],
-            "touch": probes(TactileProbe, "touch", touch_force),
-            "audio": probes(ImpactProbe, "audio", strike_force),
-        }
-        to_sample = {
-            "vision": lambda index, view: conversions.vision_sample(
-                spec, index, view.pose.pose, view.color, self._now()
-            ),
-            "touch": lambda index, answer: conversions.probe_sample(
-                spec, index, "touch", *points[index], touch_force, self._now(), image=answer.image
-            ),
-            "audio": lambda index, answer: conversions.probe_sample(
-                spec, index, "audio", *points[index], strike_force, self._now(), audio=answer.audio
-            ),
-        }
         depth = self.config.queue_depth
 
         def stream(modality: str) -> Iterator[Sample]:
             """One modality's samples; a function, so that each stream keeps its own modality."""
-            answers = self._callers[SENSING_SERVICES[modality]].answers(requests[modality], depth)
+            requests = [self._request(spec, plan, modality, index)
+                        for index in range(self.candidates(plan)[modality])]
+            answers = self._callers[SENSING_SERVICES[modality]].answers(requests, depth)
             for index, answer in enumerate(answers):
-                yield to_sample[modality](index, answer)
+                yield self._sample(spec, plan, modality, index, answer)
 
         return {modality: stream(modality) for modality in MODALITIES}
+
+    def candidates(self, plan: PlanSampling.Response) -> dict[str, int]:
+        points = len(plan.interest_points.points)
+        return {"vision": len(plan.viewpoints.poses), "touch": points, "audio": points}
+
+    def probe(self, spec: EpisodeSpec, plan: PlanSampling.Response, modality: str, rank: int) -> Sample:
+        answer = self._callers[SENSING_SERVICES[modality]].call(self._request(spec, plan, modality, rank))
+        return self._sample(spec, plan, modality, rank, answer)
+
+    def _request(self, spec: EpisodeSpec, plan: PlanSampling.Response, modality: str, index: int) -> Any:
+        """The capture or probe of candidate ``index`` of the plan, seeded by the episode and index."""
+        seed = spec.sample_seed(modality, index)
+        if modality == "vision":
+            return CaptureView.Request(camera_pose=plan.viewpoints.poses[index], seed=seed,
+                                       object_id=spec.object_id)
+        srv_type, force_n = ((TactileProbe, self.config.touch_force_n) if modality == "touch"
+                             else (ImpactProbe, self.config.strike_force_n))
+        return srv_type.Request(
+            point=plan.interest_points.points[index],
+            direction=conversions.inward(plan.interest_points.normals[index]),
+            force_n=force_n,
+            seed=seed,
+            object_id=spec.object_id,
+        )
+
+    def _sample(self, spec: EpisodeSpec, plan: PlanSampling.Response, modality: str, index: int,
+                answer: Any) -> Sample:
+        if modality == "vision":
+            return conversions.vision_sample(spec, index, answer.pose.pose, answer.color, self._now())
+        point = plan.interest_points.points[index]
+        direction = conversions.inward(plan.interest_points.normals[index])
+        if modality == "touch":
+            return conversions.probe_sample(spec, index, "touch", point, direction, self.config.touch_force_n,
+                                            self._now(), image=answer.image)
+        return conversions.probe_sample(spec, index, "audio", point, direction, self.config.strike_force_n,
+                                        self._now(), audio=answer.audio)
 
     def publish_sample(self, modality: str, sample: Sample) -> None:
         self._sample_pubs[modality].publish(sample)
 
     def publish_event(
-        self, spec: EpisodeSpec, event: EpisodeEventKind, counts: Mapping[str, int], message: str
+        self, spec: EpisodeSpec, event: EpisodeEventKind, counts: Mapping[str, int], message: str,
+        stop_reason: str = "", cost_s: float = 0.0,
     ) -> None:
         if event == EpisodeEventKind.START:
             self._deciders_at_start = self._deciders()
-        self._episode_pub.publish(conversions.episode_event(spec, int(event), counts, message, self._now()))
+        self._episode_pub.publish(conversions.episode_event(spec, int(event), counts, message, self._now(),
+                                                            stop_reason, cost_s))
+
+    def publish_step(self, spec: EpisodeSpec, step: Step, config: AdaptiveConfig) -> None:
+        self._step_pub.publish(conversions.adaptive_step(spec, step, config, self._now()))
+
+    def wait_for_posterior(self, episode_id: str, counts: Mapping[str, int]) -> PosteriorView:
+        """Wait for the fusion's posterior of exactly ``counts``; raise EpisodeAbortedError when none
+        can come (the fusion node went away) or none came within posterior_timeout_s."""
+        key = posterior_key(episode_id, tuple(counts[m] for m in MODALITIES))
+        msg = self._posteriors.wait(key, self.config.posterior_timeout_s, self._decider_gone())
+        if self._posteriors.closed:
+            raise ExternalShutdownException()
+        if msg is None:
+            within = f"within {self.config.posterior_timeout_s} s"
+            raise EpisodeAbortedError(f"no posterior of {dict(counts)} from the fusion node {within}"
+                                      + (" (it went away: a crash?)" if self._decider_gone()() else ""))
+        return conversions.posterior_view(msg)
+
+    def _decider_gone(self) -> Any:
+        """A check that a fusion node of the episode's start has left the graph."""
+        at_start = self._deciders_at_start
+        return lambda: not at_start <= self._deciders()
 
     def _deciders(self) -> frozenset[bytes]:
         return endpoints(self.get_publishers_info_by_topic("fusion/decision"))
@@ -263,11 +305,7 @@ class OrchestratorNode(Node):
     def wait_for_decision(self, episode_id: str) -> str | None:
         """Wait for the decision; raise EpisodeAbortedError once a fusion node of the episode's start
         has left the graph (a respawned one missed the episode's votes: no decision can come)."""
-        at_start = self._deciders_at_start
-
-        def gone() -> bool:
-            return not at_start <= self._deciders()
-
+        gone = self._decider_gone()
         decision = self._decisions.wait(episode_id, self.config.decision_timeout_s, gone)
         if self._decisions.closed:
             raise ExternalShutdownException()
@@ -312,13 +350,22 @@ class OrchestratorNode(Node):
         super().destroy_node()
 
 
+def posterior_key(episode_id: str, counts: tuple[int, ...]) -> str:
+    """The posterior board's key: an episode and its vision, touch and audio counts."""
+    return f"{episode_id}/{'/'.join(str(n) for n in counts)}"
+
+
 def main(args: list[str] | None = None) -> int:
     rclpy.init(args=args)
     node = None
     spinning = SpinningThread(SingleThreadedExecutor())  # its callbacks are short: answers, decisions
     exit_code = 0
     try:
-        node = OrchestratorNode(spinning)
+        try:
+            node = OrchestratorNode(spinning)
+        except ValueError as error:  # a bad parameter: one line, not a traceback
+            rclpy.logging.get_logger("orchestrator").error(f"refusing to start: {error}")
+            return 2
         spinning.start(node)
         exit_code = node.run()
         node.flush()

@@ -9,9 +9,9 @@ import numpy as np
 from builtin_interfaces.msg import Time
 
 from vamat_classify.core.classifier import Prediction
-from vamat_classify.core.episode import Decision, Vote
+from vamat_classify.core.episode import Decision, Posterior, Vote
 from vamat_common import conversions
-from vamat_msgs.msg import MaterialDecision, MaterialVote, Sample
+from vamat_msgs.msg import MaterialDecision, MaterialPosterior, MaterialVote, Sample
 
 
 def sample_array(sample: Sample) -> tuple[np.ndarray, int]:
@@ -57,4 +57,17 @@ def decision_to_msg(decision: Decision, stamp: Time) -> MaterialDecision:
     msg.modality_predictions = list(decision.modality_predictions)
     msg.samples_used = [int(n) for n in decision.samples_used]
     msg.method = decision.method
+    msg.stop_reason = decision.stop_reason
+    msg.cost_s = float(decision.cost_s)
+    return msg
+
+
+def posterior_to_msg(posterior: Posterior, stamp: Time, message: str = "") -> MaterialPosterior:
+    msg = MaterialPosterior(episode_id=posterior.episode_id, method="calibrated_product", message=message)
+    msg.header.stamp = stamp
+    msg.n_vision, msg.n_touch, msg.n_audio = (posterior.counts[m] for m in ("vision", "touch", "audio"))
+    msg.labels = list(posterior.labels)
+    msg.probabilities = posterior.probabilities.astype(np.float32)
+    msg.modalities = list(posterior.gains)
+    msg.expected_gain_bits = np.asarray(list(posterior.gains.values()), np.float32)
     return msg

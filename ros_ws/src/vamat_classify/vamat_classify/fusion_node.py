@@ -2,7 +2,10 @@
 
 It never sees ground truth: it subscribes only to the vote topics and ``cell/episode``. With a
 fusion checkpoint it fuses the backbones' embeddings with the trained MLP; without one it
-averages the modalities' probabilities (the decision's ``method`` says which).
+averages the modalities' probabilities (the decision's ``method`` says which). For an adaptive
+episode it publishes ``fusion/posterior`` at its START and after every vote (the calibrated
+product, with each modality's expected information gain from the checkpoint's likelihoods), and
+decides by that product.
 
 ``cell/episode`` is latched (see ``latched_inputs``): an END sent before this node's side of the
 match completed still arrives, and events sent before the node started are skipped.
@@ -14,19 +17,21 @@ import sys
 import traceback
 from dataclasses import dataclass
 
+import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from vamat_classify import conversions
 from vamat_classify.checkpoint import CheckpointError, load_checkpoint
+from vamat_classify.core.adaptive import LikelihoodModel
 from vamat_classify.core.dataset import MODALITIES
 from vamat_classify.core.episode import EpisodeFuser
 from vamat_classify.core.fusion import fusion_from_payload
 from vamat_classify.latched_inputs import StartTime
 from vamat_common.nodes import spin_node
 from vamat_common.qos import CELL_STREAM_INPUT, VOTES, VOTES_INPUT
-from vamat_msgs.msg import EpisodeEvent, MaterialDecision, MaterialVote
+from vamat_msgs.msg import EpisodeEvent, MaterialDecision, MaterialPosterior, MaterialVote
 
 
 @dataclass(frozen=True)
@@ -58,14 +63,21 @@ class FusionNode(Node):
             self.declare_parameter(name, default, ParameterDescriptor(description=description))
         values = [self.get_parameter(n).value for n in params]
         self.config = FusionNodeConfig(values[0], float(values[1]), tuple(values[2])).validate()
-        mlp, mlp_modalities, labels = None, (), ()
+        mlp, mlp_modalities, labels, likelihoods = None, (), (), {}
         if self.config.fusion_checkpoint:
             payload = load_checkpoint(self.config.fusion_checkpoint, kind="fusion")
             mlp, mlp_modalities = fusion_from_payload(payload), payload["modalities"]
             labels = payload["labels"]
-        self.fuser = EpisodeFuser(labels, grace_s=self.config.grace_s, mlp=mlp, mlp_modalities=mlp_modalities)
+            likelihoods = {m: LikelihoodModel.from_counts(np.asarray(c["val_confusion"]))
+                           for m, c in payload.get("likelihoods", {}).items() if "val_confusion" in c}
+        self.fuser = EpisodeFuser(labels, grace_s=self.config.grace_s, mlp=mlp, mlp_modalities=mlp_modalities,
+                                  likelihoods=likelihoods)
+        missing = [m for m in self.config.modalities if m not in likelihoods]
+        self.posterior_note = (f"no likelihood model for {missing} in the fusion checkpoint: they gain 0 bits"
+                               if missing else "")
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self.publisher = self.create_publisher(MaterialDecision, "fusion/decision", VOTES)
+        self.posterior_publisher = self.create_publisher(MaterialPosterior, "fusion/posterior", VOTES)
         self.vote_subscriptions = [
             self.create_subscription(MaterialVote, f"classify/{m}/votes", self.on_vote, VOTES_INPUT)
             for m in self.config.modalities]
@@ -94,18 +106,30 @@ class FusionNode(Node):
             self.fuser.add_vote(msg.episode_id, conversions.msg_to_vote(msg))
         except ValueError as error:
             self.get_logger().warning(f"ignoring a vote of {msg.episode_id}: {error}")
+        self.publish_posterior(msg.episode_id)
         self.publish_due()
 
     def on_episode(self, msg: EpisodeEvent, info: dict) -> None:
         if self.started.predates(info):
             self.get_logger().debug(f"skipping event {msg.event} of {msg.episode_id}: sent before we started")
             return
-        if msg.event == EpisodeEvent.END:
+        if msg.event == EpisodeEvent.START:
+            self.fuser.start(msg.episode_id, msg.strategy)
+            self.publish_posterior(msg.episode_id)
+        elif msg.event == EpisodeEvent.END:
             counts = {"vision": msg.n_vision, "touch": msg.n_touch, "audio": msg.n_audio}
-            self.fuser.end(msg.episode_id, {m: counts[m] for m in self.config.modalities}, self.now_s())
+            self.fuser.end(msg.episode_id, {m: counts[m] for m in self.config.modalities}, self.now_s(),
+                           msg.stop_reason, msg.cost_s)
             self.publish_due()
         elif msg.event == EpisodeEvent.ABORT:
             self.fuser.abort(msg.episode_id)
+
+    def publish_posterior(self, episode_id: str) -> None:
+        """Publish an adaptive episode's posterior when its counts changed (a new vote or its START)."""
+        posterior = self.fuser.posterior(episode_id)
+        if posterior is not None:
+            self.posterior_publisher.publish(
+                conversions.posterior_to_msg(posterior, self.get_clock().now().to_msg(), self.posterior_note))
 
     def publish_due(self) -> None:
         for episode_id in self.fuser.due(self.now_s()):

@@ -13,10 +13,10 @@ string[] labels                 # material labels, in the order of probabilities
 float32[] probabilities         # the posterior it decided on (MaterialPosterior of these counts)
 string[] modalities             # vision, touch, audio: the order of the arrays below
 float32[] expected_gain_bits    # expected information gain of one more probe per modality (bits)
-float32[] cost_s                # cost of one probe per modality (s)
+float64[] cost_s                # cost of one probe per modality (s)
 uint32[] candidates_left        # planned candidates not yet probed per modality
 float64 spent_cost_s            # cost of the probes so far (s)
-float32 threshold               # stop when the top probability reaches this
+float64 threshold               # stop when the top probability reaches this
 uint32 max_probes               # stop after this many probes
 float64 max_cost_s              # stop when no probe fits this cost budget (0: none)
 string action                   # "probe" or "stop"

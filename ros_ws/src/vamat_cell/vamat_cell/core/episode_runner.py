@@ -1,13 +1,14 @@
 """The episode state machine of the orchestrator, driven through an injected sensing interface.
 
 An episode announces its START, loads the object, asks for a plan, takes every planned sample
-(one stream per modality, at once or one after another) and announces its END, or its ABORT
-with the reason when a service kept failing; with ``wait_for_decision`` it then waits for the
-fused decision, and announces an ABORT when none comes (a crash of the fusion or a classifier
-lost the episode): every episode ends decided, ended (collecting) or aborted with a reason, and
-the run goes on. A failed modality sets ``aborting``, so that the others stop before their next
-call. Nothing here knows ROS: the node implements ``CellSensing`` with service calls and
-publishers, a test with plain Python.
+(one stream per modality, at once or one after another), or for an adaptive episode the probes
+its stop rule chooses one by one (``adaptive_episode``), and announces its END with why it
+stopped and what its probes cost, or its ABORT with the reason when a service kept failing;
+with ``wait_for_decision`` it then waits for the fused decision, and announces an ABORT when
+none comes (a crash of the fusion or a classifier lost the episode): every episode ends
+decided, ended (collecting) or aborted with a reason, and the run goes on. A failed modality
+sets ``aborting``, so that the others stop before their next call. Nothing here knows ROS: the
+node implements ``CellSensing`` with service calls and publishers, a test with plain Python.
 """
 
 from __future__ import annotations
@@ -19,11 +20,14 @@ from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from typing import Any, Protocol
 
+from vamat_cell.core.adaptive_episode import AdaptiveSensing, plan_cost, run_adaptive
 from vamat_cell.core.episodes import EpisodeSpec
 from vamat_cell.core.service_calls import EpisodeAbortedError
+from vamat_classify.core.adaptive import AdaptiveConfig
 
 #: The cell's modalities, in the order their streams start.
 MODALITIES = ("vision", "touch", "audio")
+PLAN_TAKEN = "plan"  # the stop reason of a fixed plan's END: every planned sample taken
 
 
 class EpisodeEventKind(enum.IntEnum):
@@ -34,7 +38,7 @@ class EpisodeEventKind(enum.IntEnum):
     ABORT = 2
 
 
-class CellSensing(Protocol):
+class CellSensing(AdaptiveSensing, Protocol):
     """What an episode needs of the cell: its services and its publishers."""
 
     def load_object(self, spec: EpisodeSpec) -> None: ...
@@ -48,7 +52,8 @@ class CellSensing(Protocol):
     def publish_sample(self, modality: str, sample: Any) -> None: ...
 
     def publish_event(
-        self, spec: EpisodeSpec, event: EpisodeEventKind, counts: Mapping[str, int], message: str
+        self, spec: EpisodeSpec, event: EpisodeEventKind, counts: Mapping[str, int], message: str,
+        stop_reason: str = "", cost_s: float = 0.0,
     ) -> None: ...
 
     def wait_for_decision(self, episode_id: str) -> str | None:
@@ -78,8 +83,10 @@ class EpisodeRunner:
         concurrent_sensing: bool,
         wait_for_decision: bool,
         warn: Callable[[str], None],
+        adaptive: AdaptiveConfig | None = None,
     ) -> None:
         self.sensing = sensing
+        self.adaptive = adaptive or AdaptiveConfig()
         self.concurrent_sensing = concurrent_sensing
         self.wait_for_decision = wait_for_decision
         self.aborting = threading.Event()
@@ -93,12 +100,16 @@ class EpisodeRunner:
         try:
             self.sensing.load_object(spec)
             plan = self.sensing.plan(spec)
-            self._sense(self.sensing.sample_streams(spec, plan), counts)
+            if spec.strategy == "adaptive":
+                stop_reason, cost_s = run_adaptive(self.sensing, spec, plan, self.adaptive, counts)
+            else:
+                self._sense(self.sensing.sample_streams(spec, plan), counts)
+                stop_reason, cost_s = PLAN_TAKEN, plan_cost(counts, self.adaptive)
         except EpisodeAbortedError as error:
             self._warn(f"{spec.episode_id} aborted: {error}")
             self.sensing.publish_event(spec, EpisodeEventKind.ABORT, counts, str(error))
             return EpisodeOutcome(spec, "aborted", str(error))
-        self.sensing.publish_event(spec, EpisodeEventKind.END, counts, "")
+        self.sensing.publish_event(spec, EpisodeEventKind.END, counts, "", stop_reason, cost_s)
         if not self.wait_for_decision:
             return EpisodeOutcome(spec, "ended")
         try:

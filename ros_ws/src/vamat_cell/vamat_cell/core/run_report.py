@@ -8,6 +8,7 @@ the replay never republishes). Topics are found by type, so a cell in a namespac
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +35,9 @@ class EpisodeResult:
     modality_predictions: dict[str, str] = field(default_factory=dict)  # modality -> its majority vote
     outcome: str = "decided"  # decided, undecided (ended without decision), aborted, unfinished
     message: str = ""  # the reason of an abort
+    probes: int = 0  # samples the decision used, all modalities
+    cost_s: float = 0.0  # robot time of its probes (the orchestrator's costs)
+    stop_reason: str = ""  # plan (every planned sample), confident, budget or exhausted
 
     def correct(self, modality: str | None = None) -> bool | None:
         """Whether the fused (or one modality's) prediction is the truth; None when either is unknown."""
@@ -110,7 +114,9 @@ def episode_results(bag_dirs: Sequence[Path], ground_truth_bags: Sequence[Path] 
             predicted=decision.predicted if decision is not None else None,
             modality_predictions=(dict(zip(decision.modalities, decision.modality_predictions, strict=False))
                                   if decision is not None else {}),
-            outcome=outcome, message=episode.get("message", "")))
+            outcome=outcome, message=episode.get("message", ""),
+            **({"probes": int(sum(decision.samples_used)), "cost_s": float(decision.cost_s),
+                "stop_reason": decision.stop_reason} if decision is not None else {})))
     return results
 
 
@@ -145,8 +151,20 @@ def format_table(results: Sequence[EpisodeResult]) -> str:
     lines.append("")
     for strategy, accuracy in accuracy_by_strategy(results).items():
         per_modality = ", ".join(f"{m} {accuracy_by_strategy(results, m)[strategy]}" for m in MODALITIES)
-        lines.append(f"accuracy {strategy}: fusion {accuracy}; {per_modality}")
+        probes = probe_summary(results, strategy)
+        lines.append(f"accuracy {strategy}: fusion {accuracy}; {per_modality}{probes}")
     aborted = [result for result in results if result.outcome == "aborted"]
     for result in aborted:
         lines.append(f"aborted {result.episode_id}: {result.message}")
     return "\n".join(lines)
+
+
+def probe_summary(results: Sequence[EpisodeResult], strategy: str) -> str:
+    """Mean probes and cost of a strategy's decided episodes, and why they stopped (adaptive)."""
+    decided = [r for r in results if r.strategy == strategy and r.predicted is not None]
+    if not decided:
+        return ""
+    reasons = Counter(r.stop_reason for r in decided if r.stop_reason and r.stop_reason != "plan")
+    stops = f"; stopped {', '.join(f'{k} {n}' for k, n in sorted(reasons.items()))}" if reasons else ""
+    return (f"; {sum(r.probes for r in decided) / len(decided):.1f} probes, "
+            f"{sum(r.cost_s for r in decided) / len(decided):.1f} s per episode{stops}")

@@ -129,7 +129,7 @@ def decide(config: AdaptiveConfig, posterior_now: np.ndarray, gains: Mapping[str
     Ties go to the cheaper modality, then to the order of ``MODALITIES``; within a modality the
     next candidate is the first unused one of the plan.
     """
-    if float(np.max(posterior_now)) >= config.threshold:
+    if np.size(posterior_now) and float(np.max(posterior_now)) >= config.threshold:
         return Stop(CONFIDENT)
     if sum(used.values()) >= config.max_probes:
         return Stop(BUDGET)

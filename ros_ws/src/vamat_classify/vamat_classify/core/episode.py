@@ -5,16 +5,20 @@ once every vote the END event counted has arrived, or once its grace period has 
 can trail the END event). The decision holds each modality's majority vote and fused
 probabilities: the feature MLP's, averaged over the episode's sample sets, when a fusion model
 is loaded and every modality it needs voted; else the mean of the modalities' mean
-probabilities.
+probabilities. An adaptive episode (``core.adaptive``) is decided by the calibrated product its
+stop rule trusted, and has a posterior after every vote: that of the first n samples of each
+modality, so that it depends on the counts and not on the order the votes arrived in.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from vamat_classify.core import adaptive
+from vamat_classify.core.adaptive import LikelihoodModel
 from vamat_classify.core.fusion import fused_probabilities
 from vamat_classify.core.models import FusionMLP
 from vamat_classify.core.voting import majority_vote
@@ -39,6 +43,19 @@ class Decision:
     modality_predictions: tuple[str, ...]
     samples_used: tuple[int, ...]
     method: str
+    stop_reason: str = ""
+    cost_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class Posterior:
+    """An adaptive episode's posterior over the first ``counts[m]`` samples of each modality."""
+
+    episode_id: str
+    counts: dict[str, int]
+    labels: tuple[str, ...]
+    probabilities: np.ndarray
+    gains: dict[str, float]  # expected information gain of one more probe per modality, bits
 
 
 @dataclass
@@ -46,21 +63,40 @@ class _Episode:
     votes: dict[str, dict[int, Vote]] = field(default_factory=dict)
     expected: dict[str, int] | None = None
     deadline_s: float = float("inf")
+    adaptive: bool = False
+    stop_reason: str = ""
+    cost_s: float = 0.0
+    posted: tuple[int, ...] | None = None  # the counts of the last posterior handed out
+
+    def prefix(self, modality: str) -> int:
+        """How many of the modality's samples 0, 1, ... have voted without a gap."""
+        votes, n = self.votes.get(modality, {}), 0
+        while n in votes:
+            n += 1
+        return n
 
 
 class EpisodeFuser:
     """Per-episode vote store and decision maker; time is passed in, never read.
 
     ``labels``: the label order of decisions (a fusion checkpoint's); empty: the first vote's.
+    ``likelihoods``: each modality's vote likelihood, for the gains of adaptive episodes (a
+    modality without one gains nothing).
     """
 
     def __init__(self, labels: Sequence[str] = (), *, grace_s: float = 5.0, mlp: FusionMLP | None = None,
-                 mlp_modalities: Sequence[str] = ()) -> None:
+                 mlp_modalities: Sequence[str] = (),
+                 likelihoods: Mapping[str, LikelihoodModel] | None = None) -> None:
         self.labels = tuple(labels)
         self.grace_s = grace_s
         self.mlp = mlp
         self.mlp_modalities = tuple(mlp_modalities)
+        self.likelihoods = dict(likelihoods or {})
         self._episodes: dict[str, _Episode] = {}
+
+    def start(self, episode_id: str, strategy: str) -> None:
+        """Begin an episode; an adaptive one gets posteriors from now on, the first without votes."""
+        self._episodes.setdefault(episode_id, _Episode()).adaptive = strategy == "adaptive"
 
     def add_vote(self, episode_id: str, vote: Vote) -> None:
         """Store a vote, its probabilities reordered to this fuser's labels."""
@@ -76,11 +112,28 @@ class EpisodeFuser:
         self._episodes.setdefault(episode_id, _Episode()).votes.setdefault(vote.modality, {})[
             vote.sample_index] = aligned
 
-    def end(self, episode_id: str, expected: dict[str, int], now_s: float) -> None:
-        """Mark an episode ended, expecting ``expected[modality]`` votes."""
+    def end(self, episode_id: str, expected: dict[str, int], now_s: float, stop_reason: str = "",
+            cost_s: float = 0.0) -> None:
+        """Mark an episode ended, expecting ``expected[modality]`` votes; its decision says why it stopped."""
         episode = self._episodes.setdefault(episode_id, _Episode())
         episode.expected = {m: n for m, n in expected.items() if n > 0}
         episode.deadline_s = now_s + self.grace_s
+        episode.stop_reason, episode.cost_s = stop_reason, cost_s
+
+    def posterior(self, episode_id: str) -> Posterior | None:
+        """The adaptive episode's posterior if its counts changed since the last one handed out, else None."""
+        episode = self._episodes.get(episode_id)
+        if episode is None or not episode.adaptive or not self.labels:
+            return None
+        counts = {m: episode.prefix(m) for m in adaptive.MODALITIES}
+        if tuple(counts.values()) == episode.posted:
+            return None
+        episode.posted = tuple(counts.values())
+        p = adaptive.posterior([episode.votes[m][i].probabilities for m in adaptive.MODALITIES
+                                for i in range(counts[m])], len(self.labels))
+        gains = {m: self.likelihoods[m].expected_information_gain(p) if m in self.likelihoods else 0.0
+                 for m in adaptive.MODALITIES}
+        return Posterior(episode_id, counts, self.labels, p, gains)
 
     def abort(self, episode_id: str) -> None:
         self._episodes.pop(episode_id, None)
@@ -101,9 +154,14 @@ class EpisodeFuser:
         for m in modalities:
             probabilities = np.stack([v.probabilities for v in per_modality[m]])
             predictions.append(self.labels[majority_vote(probabilities.argmax(1), probabilities)])
-        fused, method = self._fuse(per_modality)
+        if episode.adaptive:
+            votes = [v.probabilities for m in modalities for v in per_modality[m]]
+            fused, method = adaptive.posterior(votes, len(self.labels)), "calibrated_product"
+        else:
+            fused, method = self._fuse(per_modality)
         return Decision(episode_id, self.labels[int(np.argmax(fused))], self.labels, fused, modalities,
-                        tuple(predictions), tuple(len(per_modality[m]) for m in modalities), method)
+                        tuple(predictions), tuple(len(per_modality[m]) for m in modalities), method,
+                        episode.stop_reason, episode.cost_s)
 
     def _fuse(self, per_modality: dict[str, list[Vote]]) -> tuple[np.ndarray, str]:
         if self.mlp is not None and all(m in per_modality for m in self.mlp_modalities):
