@@ -415,7 +415,10 @@ def saving_sentence(config: AdaptiveConfig, target: float, attention_cost: float
     """Say what attention's fixed budget reaches and what adaptive needs for as much."""
     out = (f"Attention with its fixed budget ({config.max_probes} probes, {attention_cost:.1f} s per object) "
            f"reaches {100 * target:.1f} % by the same product. ")
-    if best:
+    if best and best["mean_probes"] >= config.max_probes:
+        out += (f"Adaptive reaches it only when it takes all {config.max_probes} probes (threshold "
+                f"{best['threshold']:g}): at that accuracy it saves nothing.")
+    elif best:
         probes, cost, most = best["mean_probes"], best["mean_cost_s"], config.max_probes
         out += (f"Adaptive reaches at least that with the fewest probes at threshold {best['threshold']:g}: "
                 f"{100 * best['mean']:.1f} % with {probes:.2f} probes and {cost:.1f} s per object, a saving "
@@ -423,11 +426,14 @@ def saving_sentence(config: AdaptiveConfig, target: float, attention_cost: float
                 f"and {attention_cost - cost:.1f} s ({100 * (1 - cost / attention_cost):.0f} %).")
     else:
         out += "Adaptive reaches it at no threshold (mean over folds): at that accuracy it saves nothing."
+    fewer = 100 * (1 - default["mean_probes"] / config.max_probes)
+    faster = 100 * (1 - default["mean_cost_s"] / attention_cost)
     return out + (
         f" At the default threshold {config.threshold:g} it reaches {pct(default)} % with "
-        f"{default['mean_probes']:.2f} probes and {default['mean_cost_s']:.1f} s; the ECE of its posterior "
-        f"at the stop is {ece_at_stop:.3f} (the product treats an object's samples as independent, so it is "
-        "over-confident where they are not).")
+        f"{default['mean_probes']:.2f} probes and {default['mean_cost_s']:.1f} s ({fewer:.0f} % fewer probes "
+        f"and {faster:.0f} % less time than attention's budget, {100 * (default['mean'] - target):+.1f} "
+        f"points against it); the ECE of its posterior at the stop is {ece_at_stop:.3f} (the product "
+        "treats an object's samples as independent, so it is over-confident where they are not).")
 
 
 def pct(row: Mapping[str, float]) -> str:
