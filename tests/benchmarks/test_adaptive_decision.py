@@ -8,11 +8,9 @@ the expected information gain of each modality, and ``decide``. Figures are prin
 ``scripts/run_tests.py --benchmarks``).
 """
 
-import time
-from collections.abc import Callable
-
 import numpy as np
 import pytest
+from timing import best_of_ms
 
 from vamat_classify.core.adaptive import AdaptiveConfig, LikelihoodModel, decide, expected_gains, posterior
 from vamat_classify.core.classifier import MaterialClassifier
@@ -20,16 +18,6 @@ from vamat_classify.core.models import MaterialNet
 from vamat_classify.core.preprocess import PreprocessConfig
 
 REPEATS = 20
-
-
-def best_of_ms(function: Callable[[], object], repeats: int = REPEATS) -> float:
-    """Return the fastest of a few runs, ms: the machine is shared, the minimum is the cost."""
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return 1e3 * min(times)
 
 
 @pytest.mark.benchmark
@@ -51,7 +39,7 @@ def test_a_decision_against_one_vote() -> None:
                                     [str(k) for k in range(6)], "bench")
     image = rng.integers(0, 256, (240, 320, 3), dtype=np.uint8)
     decision_ms = best_of_ms(decision, 200)
-    vote_ms = best_of_ms(lambda: classifier.classify(image))
+    vote_ms = best_of_ms(lambda: classifier.classify(image), REPEATS)
     print(f"\nadaptive decision (12 samples, 6 materials, 3 gains): {1e3 * decision_ms:.0f} us; "
           f"one touch vote (ResNet-18, 112 px): {vote_ms:.1f} ms; "
           f"decision / vote = {decision_ms / vote_ms:.4f}")

@@ -8,11 +8,11 @@ synthesis of 88200 samples costs. Figures are printed (``scripts/run_tests.py --
 
 import statistics
 import time
-from collections.abc import Callable
 
 import numpy as np
 import pytest
 import trimesh
+from timing import best_of_ms
 
 from vamat_sensors.core import hex_fem, modal_analysis, voxel_grid
 from vamat_sensors.core.impact_sound import StrikeConfig, synthesize_strike
@@ -21,16 +21,6 @@ from vamat_sensors.core.object_library import load_object_set
 OBJECT_STRIDE = 7  # every 7th of the 63 objects: all categories
 RESOLUTION, MAX_DOFS, N_MODES = 24, 12000, 40
 REPEATS = 5
-
-
-def best_of_ms(function: Callable[[], object], repeats: int = REPEATS) -> float:
-    """Return the fastest of a few runs, ms: the machine is shared, the minimum is the cost."""
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return 1e3 * min(times)
 
 
 @pytest.mark.benchmark
@@ -52,9 +42,9 @@ def test_modal_analysis_per_object_and_one_strike() -> None:
         points, faces = trimesh.sample.sample_surface(obj.mesh, 1, seed=index)
         strike_ms.append(best_of_ms(lambda m=model, o=obj, p=points[0], d=-obj.mesh.face_normals[faces[0]]:
                                     synthesize_strike(m, o.physical, p, d, 10.0, config,
-                                                      np.random.default_rng(0))))
+                                                      np.random.default_rng(0)), REPEATS))
         samples = np.arange(round(config.duration_s * config.sample_rate_hz), dtype=np.float64)
-        sine_ms.append(best_of_ms(lambda s=samples: np.sin(s * 0.1)))
+        sine_ms.append(best_of_ms(lambda s=samples: np.sin(s * 0.1), REPEATS))
     median_s, setup, strike, sine = (statistics.median(values) for values in (total_s, setup_s, strike_ms,
                                                                                sine_ms))
     print(f"\nmodal analysis, {len(objects)} study63 objects at resolution {RESOLUTION} (<= {MAX_DOFS} DOFs, "

@@ -8,12 +8,11 @@ the relief the gel takes on and the shading add. Figures are printed (run with
 """
 
 import statistics
-import time
-from collections.abc import Callable
 
 import numpy as np
 import pytest
 import trimesh
+from timing import best_of_ms
 
 from vamat_sensors.core.gel import GelConfig, pixel_grid
 from vamat_sensors.core.object_library import load_object_set
@@ -22,16 +21,6 @@ from vamat_sensors.core.tactile import TactileConfig, TactileSensor, rotate, sen
 OBJECT_STRIDE = 7  # every 7th of the 63 objects: all categories, a few seconds in all
 POINTS_PER_OBJECT = 4
 REPEATS = 3
-
-
-def best_of_ms(function: Callable[[], object]) -> float:
-    """Return the fastest of a few runs, ms: the machine is shared, the minimum is the cost."""
-    times = []
-    for _ in range(REPEATS):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return 1e3 * min(times)
 
 
 @pytest.mark.benchmark
@@ -52,9 +41,9 @@ def test_one_tactile_probe(width_px: int, height_px: int, limit_ms: float) -> No
             sensor.probe(obj.mesh, obj.surface, point, direction, 10.0, 0)  # warm: Embree scene, relief
             embree = sensor.smooth_surface(obj.mesh).mesh.ray
             ray_ms.append(best_of_ms(lambda e=embree, o=origins, r=rays: e.intersects_id(
-                o, r, multiple_hits=False, return_locations=True)))
+                o, r, multiple_hits=False, return_locations=True), REPEATS))
             probe_ms.append(best_of_ms(
-                lambda o=obj, p=point, d=direction: sensor.probe(o.mesh, o.surface, p, d, 10.0, 0)))
+                lambda o=obj, p=point, d=direction: sensor.probe(o.mesh, o.surface, p, d, 10.0, 0), REPEATS))
     probe, ray = statistics.median(probe_ms), statistics.median(ray_ms)
     gel = sensor.config.gel
     print(f"\ntactile probe, {len(probe_ms)} probes on {len(objects)} study63 objects, "
