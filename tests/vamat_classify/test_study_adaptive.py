@@ -110,3 +110,15 @@ def test_the_saving_is_measured_against_attentions_fixed_budget(tmp_path: Path, 
     if adaptive["matched"]:
         assert adaptive["matched"]["mean"] >= adaptive["attention_fixed_accuracy"]
         assert adaptive["matched"]["mean_probes"] <= 12
+
+
+def test_the_fewest_probes_come_from_a_threshold_or_a_budget():
+    from vamat_classify.study_adaptive import fewest_probes
+
+    curve = [{"strategy": "adaptive", "probes": b, "mean": m, "mean_cost_s": 2.0 * b}
+             for b, m in ((4, 0.40), (8, 0.55), (12, 0.55))]
+    thresholds = [{"threshold": 0.9, "mean": 0.50, "mean_probes": 5.0, "mean_cost_s": 9.0},
+                  {"threshold": 0.99, "mean": 0.56, "mean_probes": 9.5, "mean_cost_s": 20.0}]
+    assert fewest_probes(curve, thresholds, 0.55)["rule"] == "a budget of 8 probes"
+    assert fewest_probes(curve, thresholds, 0.56)["rule"] == "threshold 0.99"
+    assert fewest_probes(curve, thresholds, 0.60) is None

@@ -360,8 +360,7 @@ def adaptive_section(
     ]
     thresholds = stop_rows(stops)
     target = by[("attention", config.max_probes)]["mean"]
-    matched = [r for r in thresholds if r["mean"] >= target - 1e-12]
-    best = min(matched, key=lambda r: (r["mean_probes"], r["threshold"])) if matched else None
+    best = fewest_probes(rows, thresholds, target)
     default = next(r for r in thresholds if r["threshold"] == config.threshold)
     attention_cost = by[("attention", config.max_probes)]["mean_cost_s"]
     at_stop = calibration.reliability(
@@ -410,17 +409,31 @@ def adaptive_section(
     return lines, metrics
 
 
+def fewest_probes(curve: Sequence[dict], thresholds: Sequence[dict], target: float) -> dict | None:
+    """The adaptive stop, by a threshold or a probe budget, with the fewest mean probes at ``target``.
+
+    None when no stop reaches it; else a row with ``rule``, ``mean``, ``mean_probes``, ``mean_cost_s``.
+    """
+    fields = ("mean", "mean_probes", "mean_cost_s")
+    options = [{"rule": f"threshold {r['threshold']:g}", **{k: r[k] for k in fields}} for r in thresholds]
+    options += [{"rule": f"a budget of {r['probes']} probes", "mean": r["mean"],
+                 "mean_probes": float(r["probes"]), "mean_cost_s": r["mean_cost_s"]}
+                for r in curve if r["strategy"] == "adaptive"]
+    reached = [o for o in options if o["mean"] >= target - 1e-12]
+    return min(reached, key=lambda o: (o["mean_probes"], o["mean_cost_s"])) if reached else None
+
+
 def saving_sentence(config: AdaptiveConfig, target: float, attention_cost: float, best: dict | None,
                     default: dict, ece_at_stop: float) -> str:
     """Say what attention's fixed budget reaches and what adaptive needs for as much."""
     out = (f"Attention with its fixed budget ({config.max_probes} probes, {attention_cost:.1f} s per object) "
            f"reaches {100 * target:.1f} % by the same product. ")
     if best and best["mean_probes"] >= config.max_probes:
-        out += (f"Adaptive reaches it only when it takes all {config.max_probes} probes (threshold "
-                f"{best['threshold']:g}): at that accuracy it saves nothing.")
+        out += (f"Adaptive reaches it only when it takes all {config.max_probes} probes ({best['rule']}): "
+                "at that accuracy it saves nothing.")
     elif best:
         probes, cost, most = best["mean_probes"], best["mean_cost_s"], config.max_probes
-        out += (f"Adaptive reaches at least that with the fewest probes at threshold {best['threshold']:g}: "
+        out += (f"Adaptive reaches at least that with the fewest probes with {best['rule']}: "
                 f"{100 * best['mean']:.1f} % with {probes:.2f} probes and {cost:.1f} s per object, a saving "
                 f"of {most - probes:.2f} probes ({100 * (1 - probes / most):.0f} %) "
                 f"and {attention_cost - cost:.1f} s ({100 * (1 - cost / attention_cost):.0f} %).")
