@@ -131,8 +131,7 @@ class EpisodeFuser:
         episode.posted = tuple(counts.values())
         p = adaptive.posterior([episode.votes[m][i].probabilities for m in adaptive.MODALITIES
                                 for i in range(counts[m])], len(self.labels))
-        gains = {m: self.likelihoods[m].expected_information_gain(p) if m in self.likelihoods else 0.0
-                 for m in adaptive.MODALITIES}
+        gains = {**dict.fromkeys(adaptive.MODALITIES, 0.0), **adaptive.expected_gains(p, self.likelihoods)}
         return Posterior(episode_id, counts, self.labels, p, gains)
 
     def abort(self, episode_id: str) -> None:
