@@ -62,9 +62,10 @@ def get_args_parser() -> argparse.ArgumentParser:
 
 
 def main(args: argparse.Namespace) -> int:
-    from vamat_cell import launcher, pools
-    from vamat_cell.core.shards import Shard
-    from vamat_cell.study_collection import CollectionError, study_bags
+    from vamat_cell import launcher
+    from vamat_lab import pools
+    from vamat_lab.shards import Shard
+    from vamat_lab.study.collection import CollectionError, study_bags
 
     logging.basicConfig(
         level=logging.DEBUG if args.verbose else logging.WARNING,
@@ -111,8 +112,8 @@ def main(args: argparse.Namespace) -> int:
         f"{len(collection.objects)} objects in the collection; {seconds:.0f} s in this run"
     )
     if args.merge or args.engine == "dask":
-        from vamat_cell.core.bag_merge import BagMergeError, merge_bags
-        from vamat_cell.study_collection import planned_bags
+        from vamat_bag.merge import BagMergeError, merge_bags
+        from vamat_lab.study.collection import planned_bags
 
         try:
             merged = merge_bags(

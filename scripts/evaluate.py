@@ -115,11 +115,11 @@ def checkpoint_paths(args: argparse.Namespace) -> list[Path]:
 def main(args: argparse.Namespace) -> dict:
     import numpy as np
 
-    from vamat_classify.bags import load_bags
     from vamat_classify.checkpoint import load_checkpoint
     from vamat_classify.core.classifier import MaterialClassifier
     from vamat_classify.core.evaluation import evaluate_classifier, evaluate_fused, per_class_table
     from vamat_classify.core.plots import plot_confusion_matrix
+    from vamat_classify.dataset_cache import load_bags
 
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     run = args.output_dir / (args.run_name or time.strftime("%Y%m%d-%H%M%S"))

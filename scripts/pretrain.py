@@ -70,7 +70,7 @@ def get_args_parser() -> argparse.ArgumentParser:
 def settings_from(args: argparse.Namespace):
     from dataclasses import replace
 
-    from vamat_classify.pretraining import PretrainSettings
+    from vamat_lab.pretraining import PretrainSettings
 
     given = {"epochs": args.epochs, "samples_per_object": args.samples_per_object}
     return replace(
@@ -86,11 +86,11 @@ def settings_from(args: argparse.Namespace):
 def main(args: argparse.Namespace) -> int:
     import torch.distributed as dist
 
-    from vamat_cell.pools import pool_source
-    from vamat_classify.bags import load_bags
     from vamat_classify.core.dataset import DatasetError
     from vamat_classify.core.priors import PRIOR_INFO
-    from vamat_classify.pretraining import build_prior
+    from vamat_classify.dataset_cache import load_bags
+    from vamat_lab.pools import pool_source
+    from vamat_lab.pretraining import build_prior
 
     distributed = int(os.environ.get("WORLD_SIZE", "1")) > 1
     if distributed:
@@ -107,7 +107,7 @@ def main(args: argparse.Namespace) -> int:
         if args.output:
             output = args.output
         else:
-            from vamat_cell.pools import prior_folder
+            from vamat_lab.pools import prior_folder
 
             output = prior_folder(args.models_dir, bags[0], settings.as_dict())
         if (output / PRIOR_INFO).is_file():

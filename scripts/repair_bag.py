@@ -34,8 +34,8 @@ def get_args_parser() -> argparse.ArgumentParser:
 
 
 def main(args: argparse.Namespace) -> int:
-    from vamat_cell.core.bag_repair import BagRepairError, repair_bag, unfinished_bags
-    from vamat_common.bag_reader import BagReadError
+    from vamat_bag.reader import BagReadError
+    from vamat_bag.repair import BagRepairError, repair_bag, unfinished_bags
 
     bags = [bag for root in args.bags for bag in unfinished_bags(root)] if args.all else args.bags
     if not bags:

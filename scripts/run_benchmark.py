@@ -54,10 +54,10 @@ def get_args_parser() -> argparse.ArgumentParser:
 
 
 def main(args: argparse.Namespace) -> int:
-    from vamat_cell.pools import pool_source
     from vamat_classify.core.dataset import DatasetError
     from vamat_classify.core.priors import PriorError
-    from vamat_classify.pool_benchmark import BenchmarkSettings, run_benchmark
+    from vamat_lab.benchmark import BenchmarkSettings, run_benchmark
+    from vamat_lab.pools import pool_source
 
     logging.basicConfig(level=logging.INFO, format="[benchmark] %(message)s", stream=sys.stderr)
     settings = BenchmarkSettings(

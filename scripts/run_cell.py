@@ -94,10 +94,11 @@ def leave_at_once(_signum: int, _frame: object) -> None:
 
 def main(args: argparse.Namespace) -> int:
     signal.signal(signal.SIGINT, leave_at_once)  # each cell replaces it with a clean stop while it runs
-    from vamat_cell import launcher, main_job
+    from vamat_cell import launcher
     from vamat_cell.core.domain import DomainUnavailableError
-    from vamat_cell.world_truth import WorldTruthError
     from vamat_classify import model_store
+    from vamat_lab import main_job
+    from vamat_lab.world_truth import WorldTruthError
 
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         format="[launcher] %(message)s", stream=sys.stderr)
@@ -138,7 +139,7 @@ def main(args: argparse.Namespace) -> int:
 
 def job_prior(args: argparse.Namespace) -> Path | None:
     """Return the prior folder the main job's networks start from (None: scratch)."""
-    from vamat_cell.pools import default_prior
+    from vamat_lab.pools import default_prior
 
     if args.prior == "none":
         return None

@@ -141,9 +141,9 @@ def resolve(args: argparse.Namespace) -> argparse.Namespace:
 
 def main(args: argparse.Namespace) -> int:
     from vamat_cell import launcher
-    from vamat_cell.study_collection import CollectionError, StudyCollection, study_bags, world_digest
-    from vamat_cell.world_truth import object_materials
     from vamat_classify.core.dataset import DatasetError
+    from vamat_lab.study.collection import CollectionError, StudyCollection, study_bags, world_digest
+    from vamat_lab.world_truth import object_materials
 
     logging.basicConfig(
         level=logging.DEBUG if args.verbose else logging.INFO, format="[study] %(message)s", stream=sys.stderr
@@ -186,7 +186,7 @@ def main(args: argparse.Namespace) -> int:
 
 
 def study_settings(args: argparse.Namespace):
-    from vamat_classify.study_run import StudySettings
+    from vamat_lab.study.run import StudySettings
 
     return StudySettings(
         folds=args.folds,
@@ -211,7 +211,7 @@ def adaptive_config(args: argparse.Namespace):
 
 def resolve_prior(choice: str) -> str:
     """Return the prior folder the study uses ("" for none), saying which."""
-    from vamat_cell.pools import default_prior
+    from vamat_lab.pools import default_prior
 
     folder = default_prior(Path("models")) if choice == "auto" else None if choice == "none" else Path(choice)
     logging.info("initialisation: scratch%s", f" and the prior {folder}" if folder else " only (no prior)")
@@ -228,23 +228,23 @@ def recorded_seconds(bag: Path) -> float:
 
 def evaluate(args, settings, collection, materials, bags: list[Path], world: dict, stages: dict) -> Path:
     """Stages 2 and 3: run the folds (resumable under --work-dir) and write the report."""
-    from vamat_cell.core.code_digest import module_digest
-    from vamat_cell.study_collection import world_parameters
-    from vamat_cell.world_truth import object_finishes
-    from vamat_classify.study_report import write_study_report
-    from vamat_classify.study_run import (
+    from vamat_lab.study.code_digest import module_digest
+    from vamat_lab.study.collection import world_parameters
+    from vamat_lab.study.report import write_study_report
+    from vamat_lab.study.run import (
         FoldStore,
         load_study_datasets,
         make_splits,
         run_study_folds,
         stable_digest,
     )
+    from vamat_lab.world_truth import object_finishes
 
     started = time.perf_counter()
     datasets = load_study_datasets(bags, Path("runs/cache"))
     stages["read bags"] = time.perf_counter() - started
     # the folds depend on the samples (the bags), the settings and the classifiers' code
-    key = stable_digest(*world["bags"], settings.as_dict(), module_digest("vamat_classify.study_run"))
+    key = stable_digest(*world["bags"], settings.as_dict(), module_digest("vamat_lab.study.run"))
     work = args.work_dir / f"{args.name}-{key[:12]}"
     logging.info(
         "stage 2/3 folds: %s; results kept in %s",

@@ -1,5 +1,6 @@
-"""Repository-wide rules: core modules stay free of rclpy, only the simulator needs the simulator,
-package.xml files declare what the code imports, and the code is ruff-clean."""
+"""Repository-wide rules: core modules and bags stay free of rclpy, only the simulator needs the
+simulator, nothing below the lab imports the lab, package.xml files declare what the code imports,
+and the code is ruff-clean."""
 
 import ast
 import subprocess
@@ -10,9 +11,13 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent
-PACKAGES = ["vamat_common", "vamat_sensors", "vamat_attention", "vamat_classify", "vamat_cell"]
+PACKAGES = ["vamat_common", "vamat_bag", "vamat_sensors", "vamat_attention", "vamat_classify", "vamat_cell",
+            "vamat_lab"]
 #: The packages a cell with real drivers runs: none of them may need the simulator.
-DRIVER_SIDE = ["vamat_common", "vamat_attention", "vamat_classify", "vamat_cell"]
+DRIVER_SIDE = ["vamat_common", "vamat_bag", "vamat_attention", "vamat_classify", "vamat_cell"]
+#: Everything below the lab: the lab runs experiments on these, none of them knows the lab.
+BELOW_THE_LAB = ["vamat_msgs", "vamat_common", "vamat_bag", "vamat_sensors", "vamat_attention",
+                 "vamat_classify", "vamat_cell"]
 #: What the simulator brings, which the driver side must never load.
 SIMULATOR_MODULES = ("vamat_sensors", "pybullet")
 #: Top-level imports -> the package.xml key that provides them (rosdep keys for third-party modules).
@@ -24,9 +29,13 @@ IMPORT_KEYS = {
 }
 
 
-@pytest.mark.parametrize("package", PACKAGES)
+def core_folder(package: str) -> Path:
+    return REPO / "ros_ws" / "src" / package / package / "core"
+
+
+@pytest.mark.parametrize("package", [p for p in PACKAGES if core_folder(p).is_dir()])
 def test_core_modules_do_not_import_rclpy(package: str) -> None:
-    core = REPO / "ros_ws" / "src" / package / package / "core"
+    core = core_folder(package)
     modules = [f"{package}.core.{path.stem}" for path in sorted(core.glob("*.py")) if path.stem != "__init__"]
     script = (
         "import importlib, sys\n"
@@ -42,6 +51,22 @@ def package_modules(package: str) -> list[str]:
     root = REPO / "ros_ws" / "src" / package / package
     return sorted(".".join((package, *path.relative_to(root).with_suffix("").parts)).removesuffix(".__init__")
                   for path in root.rglob("*.py"))
+
+
+def test_bags_read_in_a_plain_python_session() -> None:
+    """Every vamat_bag module imports where rclpy, torch and pybullet cannot be imported at all."""
+    modules = package_modules("vamat_bag")
+    script = (
+        "import importlib, sys\n"
+        "for blocked in ('rclpy', 'torch', 'pybullet'): sys.modules[blocked] = None\n"
+        f"for name in {modules!r}: importlib.import_module(name)\n"
+        "from vamat_bag import BagReader\n"
+        "print(BagReader.__name__)\n"
+    )
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=False)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "BagReader"
+    assert len(modules) > 5, modules
 
 
 def test_the_driver_side_never_loads_the_simulator() -> None:
@@ -66,6 +91,11 @@ def imported_top_levels(package: str) -> set[str]:
             elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
                 names.add(node.module.split(".")[0])
     return names
+
+
+@pytest.mark.parametrize("package", [p for p in BELOW_THE_LAB if p != "vamat_msgs"])
+def test_nothing_below_the_lab_imports_the_lab(package: str) -> None:
+    assert "vamat_lab" not in imported_top_levels(package), f"{package} imports vamat_lab"
 
 
 @pytest.mark.parametrize("package", [*PACKAGES, "vamat_msgs"])

@@ -8,10 +8,11 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "vamat_cell"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "vamat_lab"))
 from cell_runs import collection_config, episode_settings, run_cell, write_cell_config  # noqa: E402
 from test_cell_end_to_end import RUN_TIMEOUT_S, TRAIN_OBJECTS, train_tiny_models  # noqa: E402
 
-from vamat_cell.main_job import model_settings  # noqa: E402
+from vamat_lab.main_job import model_settings  # noqa: E402
 
 
 @pytest.fixture(scope="module")

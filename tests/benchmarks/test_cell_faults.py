@@ -32,12 +32,13 @@ from rosbags.rosbag2 import Reader
 
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "tests" / "vamat_cell"))
+sys.path.insert(0, str(REPO / "tests" / "vamat_lab"))
 from cell_fixtures import tiny_cell  # noqa: E402, F401 (the fixture the test takes)
 from cell_runs import CellRun, episode_settings, read_bag  # noqa: E402
 from test_cell_end_to_end import RUN_TIMEOUT_S  # noqa: E402
 
-from vamat_cell.core.run_report import episode_results  # noqa: E402
 from vamat_cell.launcher import default_config_path  # noqa: E402
+from vamat_lab.run_results import episode_results  # noqa: E402
 
 pytestmark = [pytest.mark.benchmark, pytest.mark.timeout(7200)]
 

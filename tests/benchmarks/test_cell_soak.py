@@ -45,9 +45,9 @@ sys.path.insert(0, str(REPO / "tests" / "vamat_cell"))
 from cell_fixtures import tiny_cell  # noqa: E402, F401 (the fixture the test takes)
 from cell_runs import CellRun, episode_settings, read_bag  # noqa: E402
 
-from vamat_cell.collection import SIMULATORS  # noqa: E402
+from vamat_bag.reader import BagReader  # noqa: E402
 from vamat_cell.core.process_supervisor import group_members  # noqa: E402
-from vamat_common.bag_reader import BagReader  # noqa: E402
+from vamat_lab.collection import SIMULATORS  # noqa: E402
 from vamat_sensors.core.object_library import load_object_set  # noqa: E402
 
 pytestmark = [pytest.mark.benchmark, pytest.mark.timeout(14400)]

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import pytest
 
-from vamat_common.bag_reader import BagReader
+from vamat_bag.reader import BagReader
 
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "tests" / "vamat_classify"))

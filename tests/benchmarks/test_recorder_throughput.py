@@ -16,9 +16,9 @@ import pytest
 from mcap.writer import Writer
 from rosbags.typesys import Stores, get_typestore
 
-from vamat_cell.core.bag_writer import COMPRESSIONS, BagWriter, BagWriterConfig
-from vamat_common.bag_reader import BagReader
-from vamat_common.message_definitions import MessageDefinitionSource
+from vamat_bag.message_definitions import MessageDefinitionSource
+from vamat_bag.reader import BagReader
+from vamat_bag.writer import COMPRESSIONS, BagWriter, BagWriterConfig
 
 SIDE = 224
 COUNT = 300

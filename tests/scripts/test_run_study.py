@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from vamat_classify.study_report import SECTIONS
+from vamat_lab.study.report import SECTIONS
 
 REPO = Path(__file__).resolve().parents[2]
 RUN_STUDY = REPO / "scripts" / "run_study.py"

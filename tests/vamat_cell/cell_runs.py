@@ -23,10 +23,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from vamat_cell.collection import COLLECTION_NODES
+from vamat_bag.reader import BagReader
 from vamat_cell.core.process_supervisor import group_members
 from vamat_cell.launcher import default_config_path
-from vamat_common.bag_reader import BagReader
+from vamat_lab.collection import COLLECTION_NODES
 
 REPO = Path(__file__).resolve().parents[2]
 RUN_CELL = REPO / "scripts" / "run_cell.py"

@@ -20,10 +20,10 @@ from cell_runs import run_cell  # noqa: E402
 from classify_synth import tiny_preprocess, write_synthetic_bag  # noqa: E402
 from test_playback import LATCHED, RELIABLE  # noqa: E402
 
-from vamat_cell.core.bag_writer import BagWriter  # noqa: E402
-from vamat_cell.core.playback import PlaybackReader, TopicSelection  # noqa: E402
-from vamat_cell.core.run_report import episode_results  # noqa: E402
-from vamat_common.bag_reader import BagReader  # noqa: E402
+from vamat_bag.playback import PlaybackReader, TopicSelection  # noqa: E402
+from vamat_bag.reader import BagReader  # noqa: E402
+from vamat_bag.writer import BagWriter  # noqa: E402
+from vamat_lab.run_results import episode_results  # noqa: E402
 
 RUN_TIMEOUT_S = 240.0
 
@@ -31,11 +31,11 @@ RUN_TIMEOUT_S = 240.0
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     """A synthetic recording (one episode per object) and a vision checkpoint trained on it."""
-    from vamat_classify.bags import read_bag
     from vamat_classify.checkpoint import save_checkpoint
     from vamat_classify.core.dataset import object_materials, split_by_object
     from vamat_classify.core.experiment import train_classifier
     from vamat_classify.core.training import recipe
+    from vamat_classify.dataset_cache import read_bag
 
     folder = tmp_path_factory.mktemp("replay")
     write_synthetic_bag(folder / "written", objects_per_material=1, samples_per_modality=2, seed=4)

@@ -22,7 +22,7 @@ import yaml
 from cell_runs import CellRun
 from conftest import TEST_NODES
 
-from vamat_common.bag_reader import BagReader
+from vamat_bag.reader import BagReader
 
 REPO = Path(__file__).resolve().parents[2]
 REALSENSE_CONFIG = REPO / "ros_ws" / "src" / "vamat_cell" / "config" / "cell_realsense.yaml"

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from conftest import TEST_NODES
 
-from vamat_common.bag_reader import BagReader
+from vamat_bag.reader import BagReader
 
 EVENT = "std_srvs/srv/SetBool_Event"
 

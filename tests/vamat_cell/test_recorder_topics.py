@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from vamat_cell.core.bag_metadata import QosProfile
+from vamat_bag.metadata import QosProfile
 from vamat_cell.core.topic_selection import SubscriptionQos, TopicFilter, adapted_qos
 
 

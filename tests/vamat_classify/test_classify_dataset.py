@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from classify_synth import MATERIALS, write_synthetic_bag
 
-from vamat_classify.bags import _topic_role, cache_entry, load_bags, read_bag
+from vamat_bag.dataset import topic_role
+from vamat_bag.reader import BagReader
 from vamat_classify.core.dataset import (
     DatasetError,
     ModalityDataset,
@@ -14,7 +15,7 @@ from vamat_classify.core.dataset import (
     split_by_object,
     stratified_group_folds,
 )
-from vamat_common.bag_reader import BagReader
+from vamat_classify.dataset_cache import cache_entry, load_bags, read_bag
 
 
 @pytest.fixture(scope="module")
@@ -115,5 +116,5 @@ def test_a_bag_is_read_with_its_own_schemas_and_namespace(tmp_path: Path) -> Non
     assert all(len(d) == 0 for d in read_bag(tmp_path / "bag").values())  # no samples, no failure
     with BagReader(tmp_path / "bag") as reader:
         (message,) = reader.messages()
-        assert _topic_role(message.topic) == "episode"
+        assert topic_role(message.topic) == "episode"
         assert message.message.future_field == 1.5  # decoded with the bag's own schema

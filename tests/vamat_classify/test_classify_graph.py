@@ -8,11 +8,11 @@ import pytest
 from classify_synth import synthetic_image, tiny_preprocess, write_synthetic_bag
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from vamat_classify.bags import read_bag
 from vamat_classify.checkpoint import save_checkpoint
 from vamat_classify.core.dataset import object_materials, split_by_object
 from vamat_classify.core.experiment import train_classifier
 from vamat_classify.core.training import recipe
+from vamat_classify.dataset_cache import read_bag
 from vamat_common import conversions
 from vamat_common.qos import CELL_STREAM
 from vamat_msgs.msg import EpisodeEvent, MaterialDecision, MaterialVote, Sample

@@ -13,7 +13,6 @@ from torch.utils.data import WeightedRandomSampler
 from train import get_args_parser as train_args
 from train import main as train_main
 
-from vamat_classify.bags import read_bag
 from vamat_classify.checkpoint import load_checkpoint
 from vamat_classify.core.classifier import MaterialClassifier
 from vamat_classify.core.dataset import ModalityDataset, object_materials, split_by_object
@@ -27,6 +26,7 @@ from vamat_classify.core.fusion import (
 )
 from vamat_classify.core.preprocess import Preprocessor
 from vamat_classify.core.training import PreparedDataset, fit, make_loader, recipe
+from vamat_classify.dataset_cache import read_bag
 
 
 @pytest.fixture(scope="module")

@@ -16,6 +16,7 @@
   <exec_depend>service_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>vamat_bag</exec_depend>
   <exec_depend>vamat_common</exec_depend>
   <exec_depend>vamat_msgs</exec_depend>
   <exec_depend>vamat_classify</exec_depend>

@@ -14,6 +14,7 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>vamat_bag</exec_depend>
   <exec_depend>vamat_common</exec_depend>
   <exec_depend>vamat_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

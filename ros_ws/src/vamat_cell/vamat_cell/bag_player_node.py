@@ -20,8 +20,8 @@ from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from vamat_cell.core.decisions import DecisionBoard
-from vamat_cell.core.playback import (
+from vamat_bag.message_definitions import resolve_message_class
+from vamat_bag.playback import (
     CELL_LATCHED,
     DEFAULT_TOPICS,
     Pacer,
@@ -30,9 +30,9 @@ from vamat_cell.core.playback import (
     PlaybackTopic,
     TopicSelection,
 )
+from vamat_bag.reader import BagReadError
+from vamat_cell.core.decisions import DecisionBoard
 from vamat_cell.spinning import SpinningThread
-from vamat_common.bag_reader import BagReadError
-from vamat_common.message_definitions import resolve_message_class
 from vamat_common.nodes import declare_parameters
 from vamat_common.qos import VOTES_INPUT
 from vamat_msgs.msg import EpisodeEvent, MaterialDecision

@@ -23,7 +23,8 @@ from pathlib import Path
 
 import yaml
 
-from vamat_cell.core.bag_repair import DAMAGED_RECORD_ERRORS, BagRepairError, repair_bag, unfinished_bags
+from vamat_bag.reader import BagReadError
+from vamat_bag.repair import DAMAGED_RECORD_ERRORS, BagRepairError, repair_bag, unfinished_bags
 from vamat_cell.core.cell_config import CellConfigError, apply_settings, load_cell_config, select_nodes
 from vamat_cell.core.cell_plan import CellPlan, NodeLaunch, plan_cell
 from vamat_cell.core.domain import claim_domain, isolated_environment
@@ -34,7 +35,6 @@ from vamat_cell.core.process_supervisor import (
     NodeStartError,
     ProcessSupervisor,
 )
-from vamat_common.bag_reader import BagReadError
 
 logger = logging.getLogger("vamat_cell.launcher")
 

@@ -24,10 +24,10 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from vamat_cell.core.bag_metadata import QosProfile
-from vamat_cell.core.bag_writer import BagExistsError, BagWriter, BagWriterConfig
+from vamat_bag.message_definitions import MessageDefinitionError, resolve_message_class
+from vamat_bag.metadata import QosProfile
+from vamat_bag.writer import BagExistsError, BagWriter, BagWriterConfig
 from vamat_cell.core.topic_selection import SubscriptionQos, TopicFilter, adapted_qos
-from vamat_common.message_definitions import MessageDefinitionError, resolve_message_class
 
 #: Exit status when the run directory exists already (nothing was recorded).
 EXIT_BAG_EXISTS = 2

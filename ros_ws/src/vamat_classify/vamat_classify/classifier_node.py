@@ -20,6 +20,7 @@ from vamat_classify.checkpoint import HOW_TO_TRAIN, CheckpointError, load_checkp
 from vamat_classify.core.classifier import MaterialClassifier
 from vamat_classify.core.dataset import MODALITIES
 from vamat_classify.latched_inputs import OpenEpisode, StartTime
+from vamat_common.conversions import sample_array
 from vamat_common.nodes import spin_node
 from vamat_common.qos import CELL_STREAM_INPUT, VOTES
 from vamat_msgs.msg import EpisodeEvent, MaterialVote, Sample
@@ -92,7 +93,7 @@ class ClassifierNode(Node):
                 f"ignoring a {sample.modality} sample on the {self.config.modality} topic")
             return
         try:
-            array, rate = conversions.sample_array(sample)
+            array, rate = sample_array(sample)
             prediction = self.classifier.classify(array, rate)
         except Exception:  # noqa: BLE001 - one bad sample must not stop the node
             self.get_logger().error(f"cannot classify sample {sample.episode_id}/{sample.index}:\n"

@@ -10,19 +10,7 @@ from builtin_interfaces.msg import Time
 
 from vamat_classify.core.classifier import Prediction
 from vamat_classify.core.episode import Decision, Posterior, Vote
-from vamat_common import conversions
 from vamat_msgs.msg import MaterialDecision, MaterialPosterior, MaterialVote, Sample
-
-
-def sample_array(sample: Sample) -> tuple[np.ndarray, int]:
-    """Return (raw array, sample rate) of a Sample message: the image, or the mono audio clip."""
-    if sample.modality == "audio":
-        clip, rate = conversions.msg_to_audio(sample.audio)
-        return (clip if clip.ndim == 1 else clip.mean(axis=1)).astype(np.float32), rate
-    image = conversions.msg_to_image(sample.image)
-    if sample.image.encoding == "bgr8":
-        image = image[:, :, ::-1]
-    return np.ascontiguousarray(image), 0
 
 
 def prediction_to_msg(prediction: Prediction, sample: Sample, labels: tuple[str, ...], model_id: str,

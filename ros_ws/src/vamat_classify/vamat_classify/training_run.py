@@ -16,7 +16,6 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from vamat_classify.bags import load_bags
 from vamat_classify.checkpoint import save_checkpoint
 from vamat_classify.core.classifier import MaterialClassifier
 from vamat_classify.core.dataset import ObjectSplit, object_materials, split_by_object
@@ -26,6 +25,7 @@ from vamat_classify.core.plots import plot_learning_curves, write_curves_csv
 from vamat_classify.core.preprocess import PreprocessConfig
 from vamat_classify.core.priors import initialisation_name
 from vamat_classify.core.training import recipe
+from vamat_classify.dataset_cache import load_bags
 from vamat_classify.model_store import (
     DEFAULT_BATCH_SIZE,
     DEFAULT_EPOCHS,

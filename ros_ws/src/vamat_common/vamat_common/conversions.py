@@ -17,7 +17,7 @@ from sensor_msgs.msg import Image
 from shape_msgs.msg import Mesh, MeshTriangle
 from std_msgs.msg import Header
 
-from vamat_msgs.msg import AudioClip
+from vamat_msgs.msg import AudioClip, Sample
 
 #: Image encodings vamat produces, with their numpy dtype and channel count.
 ENCODINGS: dict[str, tuple[np.dtype, int]] = {
@@ -146,3 +146,14 @@ def msg_to_audio(msg: AudioClip) -> tuple[np.ndarray, int]:
     if data.size % channels:
         raise ConversionError(f"{data.size} samples do not split into {channels} channels")
     return (data if channels == 1 else data.reshape(-1, channels)), int(msg.sample_rate)
+
+
+def sample_array(sample: Sample) -> tuple[np.ndarray, int]:
+    """Return (raw array, sample rate) of a Sample message: the image, or the mono audio clip."""
+    if sample.modality == "audio":
+        clip, rate = msg_to_audio(sample.audio)
+        return (clip if clip.ndim == 1 else clip.mean(axis=1)).astype(np.float32), rate
+    image = msg_to_image(sample.image)
+    if sample.image.encoding == "bgr8":
+        image = image[:, :, ::-1]
+    return np.ascontiguousarray(image), 0

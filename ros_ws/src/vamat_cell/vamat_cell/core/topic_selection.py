@@ -13,7 +13,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from vamat_cell.core.bag_metadata import QosProfile
+from vamat_bag.metadata import QosProfile
 
 SERVICE_EVENT_SUFFIX = "/_service_event"
 

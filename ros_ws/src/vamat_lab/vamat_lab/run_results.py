@@ -1,0 +1,170 @@
+"""What a run decided, per episode, against the ground truth: read from bags, nothing else.
+
+The episodes and decisions come from the bags of the runs (a live run, or the replay of one:
+its own recording holds the replayed episode events and the new decisions); the ground truth
+comes from those bags and from any others given (the replayed bag, whose ``scene/ground_truth``
+the replay never republishes). Topics are found by type, so a cell in a namespace reads the same.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from vamat_bag.reader import BagReader
+
+EPISODE_TYPE = "vamat_msgs/msg/EpisodeEvent"
+DECISION_TYPE = "vamat_msgs/msg/MaterialDecision"
+LABEL_TYPE = "vamat_msgs/msg/MaterialLabel"
+#: EpisodeEvent.event values (vamat_msgs/msg/EpisodeEvent: START=0, END=1, ABORT=2).
+EVENT_END, EVENT_ABORT = 1, 2
+MODALITIES = ("vision", "touch", "audio")
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """One episode of a run: what it explored, what the cell decided, what is true."""
+
+    episode_id: str
+    object_id: str
+    strategy: str
+    truth: str | None  # the object's material; None when no bag holds its ground truth
+    predicted: str | None  # the fused decision; None when none was recorded
+    modality_predictions: dict[str, str] = field(default_factory=dict)  # modality -> its majority vote
+    outcome: str = "decided"  # decided, undecided (ended without decision), aborted, unfinished
+    message: str = ""  # the reason of an abort
+    probes: int = 0  # samples the decision used, all modalities
+    cost_s: float = 0.0  # robot time of its probes (the orchestrator's costs)
+    stop_reason: str = ""  # plan (every planned sample), confident, budget or exhausted
+
+    def correct(self, modality: str | None = None) -> bool | None:
+        """Whether the fused (or one modality's) prediction is the truth; None when either is unknown."""
+        predicted = self.predicted if modality is None else self.modality_predictions.get(modality)
+        if self.truth is None or predicted is None:
+            return None
+        return predicted == self.truth
+
+
+@dataclass(frozen=True)
+class Accuracy:
+    """Correct decisions among the ended episodes of known truth."""
+
+    correct: int
+    decided: int  # episodes with a prediction (of the fusion or the modality)
+    ended: int  # ended episodes of known truth; ended - decided went undecided
+
+    @property
+    def fraction(self) -> float | None:
+        return self.correct / self.decided if self.decided else None
+
+    def __str__(self) -> str:
+        if not self.decided:
+            return f"no decision ({self.ended} episodes)"
+        undecided = f", {self.ended - self.decided} undecided" if self.ended > self.decided else ""
+        return f"{self.correct}/{self.decided} ({100 * self.fraction:.1f} %){undecided}"
+
+
+def ground_truth(bags: Iterable[Path]) -> dict[str, str]:
+    """Map object id to material from every ``MaterialLabel`` of the bags (the last one wins)."""
+    truth: dict[str, str] = {}
+    for bag in bags:
+        with BagReader(bag) as reader:
+            topics = [topic for topic, type_name in reader.topics.items() if type_name == LABEL_TYPE]
+            for message in reader.messages(topics) if topics else ():
+                truth[message.message.object_id] = message.message.material
+    return truth
+
+
+def episode_results(bag_dirs: Sequence[Path], ground_truth_bags: Sequence[Path] = ()) -> list[EpisodeResult]:
+    """Return one result per episode of ``bag_dirs``, in the order the episodes started.
+
+    The truth of an object is looked up in ``bag_dirs`` and ``ground_truth_bags``; the fused
+    decision of an episode is its last recorded ``MaterialDecision``.
+    """
+    truth = ground_truth([*bag_dirs, *ground_truth_bags])
+    episodes: dict[str, dict] = {}
+    for bag in bag_dirs:
+        with BagReader(bag) as reader:
+            wanted = {topic: type_name for topic, type_name in reader.topics.items()
+                      if type_name in (EPISODE_TYPE, DECISION_TYPE)}
+            for message in reader.messages(list(wanted)) if wanted else ():
+                msg = message.message
+                episode = episodes.setdefault(msg.episode_id, {"outcome": "unfinished"})
+                if message.type_name == DECISION_TYPE:
+                    episode["decision"] = msg
+                    continue
+                episode.update(object_id=msg.object_id, strategy=msg.strategy)
+                if msg.event == EVENT_ABORT:
+                    episode.update(outcome="aborted", message=msg.message)
+                elif msg.event == EVENT_END:
+                    episode["outcome"] = "ended"
+    results = []
+    for episode_id, episode in episodes.items():
+        if "object_id" not in episode:  # a decision whose episode events were not recorded
+            continue
+        decision = episode.get("decision")
+        outcome = episode["outcome"]
+        if outcome == "ended" or (decision is not None and outcome == "unfinished"):
+            outcome = "decided" if decision is not None else "undecided"
+        results.append(EpisodeResult(
+            episode_id=episode_id, object_id=episode["object_id"], strategy=episode["strategy"],
+            truth=truth.get(episode["object_id"]),
+            predicted=decision.predicted if decision is not None else None,
+            modality_predictions=(dict(zip(decision.modalities, decision.modality_predictions, strict=False))
+                                  if decision is not None else {}),
+            outcome=outcome, message=episode.get("message", ""),
+            **({"probes": int(sum(decision.samples_used)), "cost_s": float(decision.cost_s),
+                "stop_reason": decision.stop_reason} if decision is not None else {})))
+    return results
+
+
+def accuracy_by_strategy(results: Iterable[EpisodeResult],
+                         modality: str | None = None) -> dict[str, Accuracy]:
+    """Return the accuracy of the fusion (or of one modality) per strategy, strategies sorted."""
+    counts: dict[str, list[int]] = {}
+    for result in results:
+        if result.truth is None or result.outcome not in ("decided", "undecided"):
+            continue
+        correct = result.correct(modality)
+        tally = counts.setdefault(result.strategy, [0, 0, 0])
+        tally[0] += bool(correct)
+        tally[1] += correct is not None
+        tally[2] += 1
+    return {strategy: Accuracy(*counts[strategy]) for strategy in sorted(counts)}
+
+
+def format_table(results: Sequence[EpisodeResult]) -> str:
+    """Return a fixed-width text table: one row per episode, then the accuracy per strategy."""
+    header = ("episode", "object", "strategy", "truth", "fusion", *MODALITIES, "")
+    rows = [header]
+    for result in results:
+        mark = {True: "ok", False: "WRONG", None: result.outcome if result.outcome != "decided" else "?"}
+        rows.append((result.episode_id, result.object_id, result.strategy, result.truth or "?",
+                     result.predicted or "-", *(result.modality_predictions.get(m, "-") for m in MODALITIES),
+                     mark[result.correct()]))
+    widths = [max(len(row[column]) for row in rows) for column in range(len(header))]
+    lines = ["  ".join(cell.ljust(width) for cell, width in zip(row, widths, strict=True)).rstrip()
+             for row in rows]
+    lines.insert(1, "  ".join("-" * width for width in widths).rstrip())
+    lines.append("")
+    for strategy, accuracy in accuracy_by_strategy(results).items():
+        per_modality = ", ".join(f"{m} {accuracy_by_strategy(results, m)[strategy]}" for m in MODALITIES)
+        probes = probe_summary(results, strategy)
+        lines.append(f"accuracy {strategy}: fusion {accuracy}; {per_modality}{probes}")
+    aborted = [result for result in results if result.outcome == "aborted"]
+    for result in aborted:
+        lines.append(f"aborted {result.episode_id}: {result.message}")
+    return "\n".join(lines)
+
+
+def probe_summary(results: Sequence[EpisodeResult], strategy: str) -> str:
+    """Mean probes and cost of a strategy's decided episodes, and why they stopped (adaptive)."""
+    decided = [r for r in results if r.strategy == strategy and r.predicted is not None]
+    if not decided:
+        return ""
+    reasons = Counter(r.stop_reason for r in decided if r.stop_reason and r.stop_reason != "plan")
+    stops = f"; stopped {', '.join(f'{k} {n}' for k, n in sorted(reasons.items()))}" if reasons else ""
+    return (f"; {sum(r.probes for r in decided) / len(decided):.1f} probes, "
+            f"{sum(r.cost_s for r in decided) / len(decided):.1f} s per episode{stops}")

@@ -1,0 +1,1 @@
+"""The study: does attention-guided sampling beat random? Collection, folds, results, report."""

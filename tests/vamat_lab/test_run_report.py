@@ -1,0 +1,82 @@
+"""Run reports from bags: episodes joined with decisions and ground truth, accuracy per strategy."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from test_playback import RunEpisode, write_run_bag
+
+from vamat_lab.run_results import (
+    MODALITIES,
+    Accuracy,
+    accuracy_by_strategy,
+    episode_results,
+    format_table,
+)
+
+EPISODES = [
+    RunEpisode("mug_1", "attention", "ceramic", "ceramic", ("ceramic", "plastic", "ceramic")),
+    RunEpisode("mug_1", "random", "ceramic", "plastic", ("plastic", "plastic", "ceramic")),
+    RunEpisode("pan_2", "attention", "iron", "iron", ("steel", "iron", "iron")),
+    RunEpisode("pan_2", "random", "iron", None, aborted=True),
+    RunEpisode("spoon_3", "attention", "wood", None),  # ended without a decision
+]
+
+
+@pytest.fixture
+def live_bag(tmp_path: Path) -> Path:
+    return write_run_bag(tmp_path / "live", EPISODES).path
+
+
+def test_results_join_episodes_decisions_and_truth(live_bag: Path) -> None:
+    results = episode_results([live_bag])
+    assert [(r.episode_id, r.truth, r.predicted, r.outcome) for r in results] == [
+        ("mug_1:attention", "ceramic", "ceramic", "decided"),
+        ("mug_1:random", "ceramic", "plastic", "decided"),
+        ("pan_2:attention", "iron", "iron", "decided"),
+        ("pan_2:random", "iron", None, "aborted"),
+        ("spoon_3:attention", "wood", None, "undecided"),
+    ]
+    assert results[2].modality_predictions == {"vision": "steel", "touch": "iron", "audio": "iron"}
+    assert results[2].correct() and not results[2].correct("vision")
+
+
+def test_accuracy_per_strategy_counts_undecided_but_not_aborted(live_bag: Path) -> None:
+    results = episode_results([live_bag])
+    assert accuracy_by_strategy(results) == {"attention": Accuracy(2, 2, 3), "random": Accuracy(0, 1, 1)}
+    assert accuracy_by_strategy(results, "touch") == {"attention": Accuracy(1, 2, 3),
+                                                      "random": Accuracy(0, 1, 1)}
+    assert str(Accuracy(2, 2, 3)) == "2/2 (100.0 %), 1 undecided"
+    assert Accuracy(0, 0, 1).fraction is None
+
+
+def test_a_replay_takes_its_truth_from_the_replayed_bag(live_bag: Path, tmp_path: Path) -> None:
+    replay = write_run_bag(tmp_path / "replay", EPISODES[:3], with_truth=False).path
+    assert all(result.truth is None for result in episode_results([replay]))
+    results = episode_results([replay], ground_truth_bags=[live_bag])
+    assert [(r.object_id, r.truth, r.predicted) for r in results] == [
+        ("mug_1", "ceramic", "ceramic"), ("mug_1", "ceramic", "plastic"), ("pan_2", "iron", "iron")]
+
+
+def test_table_lists_every_episode_and_the_accuracy(live_bag: Path) -> None:
+    table = format_table(episode_results([live_bag]))
+    lines = table.splitlines()
+    assert lines[0].split() == ["episode", "object", "strategy", "truth", "fusion", *MODALITIES]
+    assert lines[3].split() == ["mug_1:random", "mug_1", "random", "ceramic", "plastic", "plastic", "plastic",
+                                "ceramic", "WRONG"]
+    assert "accuracy attention: fusion 2/2 (100.0 %), 1 undecided; vision 1/2" in table
+    assert "aborted pan_2:random" in table
+
+
+def test_the_accuracy_lines_give_probes_cost_and_why_adaptive_episodes_stopped(tmp_path: Path) -> None:
+    episodes = [*EPISODES,
+                RunEpisode("mug_1", "adaptive", "ceramic", "ceramic", n_samples=1, stop_reason="confident",
+                           cost_s=8.0),
+                RunEpisode("pan_2", "adaptive", "iron", "steel", n_samples=4, stop_reason="budget",
+                           cost_s=32.0)]
+    table = format_table(episode_results([write_run_bag(tmp_path / "run", episodes).path]))
+    assert "accuracy adaptive: fusion 1/2 (50.0 %)" in table
+    assert "; 7.5 probes, 20.0 s per episode; stopped budget 1, confident 1" in table
+    assert "accuracy attention: fusion 2/2 (100.0 %), 1 undecided; vision 1/2 (50.0 %)" in table
+    assert "6.0 probes, 16.0 s per episode\n" in table  # fixed plans stop by their plan: no reasons
