@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from vamat_cell.core.adaptive_episode import PosteriorView
-from vamat_cell.core.episode_runner import EpisodeEventKind, EpisodeRunner
+from vamat_cell.core.episode_runner import EpisodeRunner
 from vamat_cell.core.episodes import EpisodeSpec, SampleCounts
 from vamat_cell.core.service_calls import EpisodeAbortedError
 from vamat_classify.core.adaptive import AdaptiveConfig, LikelihoodModel, Probe, Stop, posterior
+from vamat_common.vocabulary import EpisodeEventKind
 
 SPEC = EpisodeSpec("cup:adaptive", "cup", "adaptive", SampleCounts(4, 4), seed=7)
 SHARP = LikelihoodModel(np.array([[0.9, 0.1], [0.1, 0.9]]))

@@ -9,10 +9,11 @@ from types import SimpleNamespace
 
 import pytest
 
-from vamat_cell.core.episode_runner import EpisodeEventKind, EpisodeRunner
+from vamat_cell.core.episode_runner import EpisodeRunner
 from vamat_cell.core.episodes import EpisodeSpec, SampleCounts
 from vamat_cell.core.orchestrator_config import OrchestratorConfig
 from vamat_cell.core.service_calls import EpisodeAbortedError, RetryingCaller, RetryPolicy, failure
+from vamat_common.vocabulary import EpisodeEventKind
 from vamat_msgs.msg import EpisodeEvent
 
 SPEC = EpisodeSpec("cup:random", "cup", "random", SampleCounts(2, 3), seed=7)

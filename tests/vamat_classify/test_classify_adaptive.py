@@ -4,9 +4,6 @@ import numpy as np
 import pytest
 
 from vamat_classify.core.adaptive import (
-    BUDGET,
-    CONFIDENT,
-    EXHAUSTED,
     AdaptiveConfig,
     LikelihoodModel,
     Probe,
@@ -17,6 +14,7 @@ from vamat_classify.core.adaptive import (
     run_episode,
 )
 from vamat_classify.core.calibration import apply_temperature
+from vamat_common.vocabulary import StopReason
 
 SHARP = LikelihoodModel(np.array([[0.9, 0.1], [0.1, 0.9]]))
 BLUNT = LikelihoodModel(np.array([[0.7, 0.3], [0.3, 0.7]]))
@@ -61,7 +59,7 @@ def test_within_a_modality_the_plan_order_is_kept():
 def test_a_stub_classifier_stops_when_confident_after_two_probes():
     episode = run_episode(config(threshold=0.9), {"vision": [np.array([0.8, 0.2])] * 4}, {"vision": SHARP}, 2)
     assert episode.probes == [Probe("vision", 0), Probe("vision", 1)]
-    assert episode.stop_reason == CONFIDENT
+    assert episode.stop_reason == StopReason.CONFIDENT
     assert episode.posterior[0] == pytest.approx(16 / 17)  # 0.941
     assert episode.cost_s == 2.0
 
@@ -71,14 +69,14 @@ def test_calibration_moves_the_stop():
     softened = apply_temperature(np.log([0.8, 0.2]), 2.0)
     assert softened == pytest.approx([2 / 3, 1 / 3])
     episode = run_episode(config(threshold=0.9), {"vision": [softened] * 6}, {"vision": SHARP}, 2)
-    assert len(episode.probes) == 4 and episode.stop_reason == CONFIDENT
+    assert len(episode.probes) == 4 and episode.stop_reason == StopReason.CONFIDENT
     assert [p[0] for p in episode.posteriors] == pytest.approx([0.5, 2 / 3, 0.8, 8 / 9, 16 / 17])
 
 
 def test_the_probe_budget_stops_an_unsure_episode():
     episode = run_episode(config(threshold=0.99, max_probes=3), {"vision": [np.array([0.8, 0.2])] * 6},
                           {"vision": SHARP}, 2)
-    assert len(episode.probes) == 3 and episode.stop_reason == BUDGET
+    assert len(episode.probes) == 3 and episode.stop_reason == StopReason.BUDGET
     assert episode.posterior[0] == pytest.approx(64 / 65)  # 0.985
 
 
@@ -88,16 +86,17 @@ def test_the_cost_budget_skips_what_does_not_fit_and_stops_when_nothing_does():
     episode = run_episode(config(max_cost_s=6.0), pools, models, 2)
     # views first (1 s each), then one press (4 s) fits in 6 s, a second does not
     assert episode.probes == [Probe("vision", 0), Probe("vision", 1), Probe("touch", 0)]
-    assert episode.stop_reason == BUDGET and episode.cost_s == 6.0
+    assert episode.stop_reason == StopReason.BUDGET and episode.cost_s == 6.0
 
 
 def test_an_episode_that_uses_every_candidate_is_exhausted():
     episode = run_episode(config(), {"audio": [EVEN]}, {"audio": BLUNT}, 2)
-    assert episode.probes == [Probe("audio", 0)] and episode.stop_reason == EXHAUSTED
+    assert episode.probes == [Probe("audio", 0)] and episode.stop_reason == StopReason.EXHAUSTED
 
 
 def test_a_confident_prior_stops_before_any_probe():
-    assert decide(config(threshold=0.5), EVEN, {}, NONE_USED, {"vision": 1}, 0.0) == Stop(CONFIDENT)
+    stop = decide(config(threshold=0.5), EVEN, {}, NONE_USED, {"vision": 1}, 0.0)
+    assert stop == Stop(StopReason.CONFIDENT)
 
 
 @pytest.mark.parametrize("bad, message", [

@@ -7,13 +7,8 @@ from pathlib import Path
 import pytest
 from test_playback import RunEpisode, write_run_bag
 
-from vamat_lab.run_results import (
-    MODALITIES,
-    Accuracy,
-    accuracy_by_strategy,
-    episode_results,
-    format_table,
-)
+from vamat_common.vocabulary import MODALITIES
+from vamat_lab.run_results import Accuracy, accuracy_by_strategy, episode_results, format_table
 
 EPISODES = [
     RunEpisode("mug_1", "attention", "ceramic", "ceramic", ("ceramic", "plastic", "ceramic")),

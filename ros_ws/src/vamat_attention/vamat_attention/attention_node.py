@@ -39,6 +39,7 @@ from vamat_common.conversions import ConversionError
 from vamat_common.nodes import declare_parameters, release_memory, spin_node
 from vamat_common.parameters import config_from_parameters, described, parameter_table
 from vamat_common.qos import LATCHED, SERVICES
+from vamat_common.vocabulary import Strategy
 from vamat_msgs.msg import InterestPoints, ObjectInfo, Viewpoints
 from vamat_msgs.srv import CaptureView, PlanSampling
 
@@ -130,7 +131,7 @@ class AttentionNode(Node):
             raise PlanningError(reason)
         n_views, n_points, seed = int(request.n_views), int(request.n_points), int(request.seed)
         self._planner.check_request(request.strategy, mesh, n_views, n_points)
-        if request.strategy == "attention":
+        if Strategy(request.strategy).traits.salient:  # check_request refused any other strategy
             captures, all_maps = await self._explore(object_id, mesh, seed)
             plan = self._planner.plan_attention(mesh, captures, n_views, n_points, all_maps)
         else:

@@ -9,7 +9,8 @@ from sensor_msgs.msg import Image
 
 from vamat_cell.core.adaptive_episode import PosteriorView, Step
 from vamat_cell.core.episodes import EpisodeSpec
-from vamat_classify.core.adaptive import MODALITIES, AdaptiveConfig, Probe
+from vamat_classify.core.adaptive import AdaptiveConfig, Probe
+from vamat_common.vocabulary import MODALITIES
 from vamat_msgs.msg import AdaptiveStep, AudioClip, EpisodeEvent, MaterialPosterior, Sample
 
 OBJECT_FRAME = "object"

@@ -38,12 +38,22 @@ class CheckpointError(RuntimeError):
 
 def save_checkpoint(path: Path, kind: str, **fields: Any) -> Path:
     """Write a checkpoint of ``kind`` with vamat's format tag; check it before writing."""
-    payload = {"format": FORMAT, "version": VERSION, "kind": kind, **fields}
+    payload = plain({"format": FORMAT, "version": VERSION, "kind": kind, **fields})
     validate(payload, source=str(path))
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     torch.save(payload, path)
     return path
+
+
+def plain(value: Any) -> Any:
+    """Return ``value`` with every string a plain ``str``: a vocabulary word (a str enum) would
+    pickle as its class, which a ``weights_only`` load refuses."""
+    if isinstance(value, dict):
+        return {plain(key): plain(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return type(value)(plain(item) for item in value)
+    return str(value) if isinstance(value, str) else value
 
 
 def load_checkpoint(path: Path | str, kind: str | None = None) -> dict[str, Any]:

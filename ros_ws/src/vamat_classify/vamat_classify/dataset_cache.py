@@ -12,7 +12,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from vamat_bag.dataset import bag_digest, labelled_samples
-from vamat_classify.core.dataset import MODALITIES, ModalityDataset, with_label_set
+from vamat_classify.core.dataset import ModalityDataset, with_label_set
+from vamat_common.vocabulary import MODALITIES
 
 LOGGER = logging.getLogger(__name__)
 #: Bump when what ``read_bag`` extracts changes, so that older cache entries are not reused.

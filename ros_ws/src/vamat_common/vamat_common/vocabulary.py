@@ -13,10 +13,14 @@ from dataclasses import dataclass
 
 
 class Word(str, enum.Enum):  # noqa: UP042 (vamat runs on Python 3.10)
-    """A string enum that prints and formats as its value (``enum.StrEnum`` needs Python 3.11)."""
+    """A string enum that prints, formats and shows as its value (``enum.StrEnum`` needs 3.11).
+
+    A list of words reads ``['vision', 'touch']`` in a message, as the plain strings always did.
+    """
 
     __str__ = str.__str__
     __format__ = str.__format__
+    __repr__ = str.__repr__
 
 
 class Modality(Word):
@@ -83,8 +87,11 @@ STRATEGY_TRAITS: dict[Strategy, StrategyTraits] = {
     Strategy.ADAPTIVE: StrategyTraits(planned_as=Strategy.ATTENTION, adaptive=True, salient=True),
 }
 
-#: The study's strategies; adaptive is asked for.
+#: Every strategy an episode may follow, and the study's (adaptive is asked for).
+STRATEGIES: tuple[Strategy, ...] = tuple(Strategy)
 DEFAULT_STRATEGIES: tuple[Strategy, ...] = (Strategy.ATTENTION, Strategy.RANDOM)
+#: The strategies the attention node plans (the others probe from one of these plans).
+PLANNED_STRATEGIES: tuple[Strategy, ...] = tuple(s for s in Strategy if s.traits.planned_as is s)
 
 
 class EpisodeEventKind(enum.IntEnum):

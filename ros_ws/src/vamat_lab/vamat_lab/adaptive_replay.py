@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 
 from vamat_bag.reader import BagReader
-from vamat_classify.core.adaptive import MODALITIES, AdaptiveConfig, Probe, Stop, decide, posterior
+from vamat_classify.core.adaptive import AdaptiveConfig, Probe, Stop, decide, posterior
+from vamat_common.vocabulary import MODALITIES
 
 STEP_TYPE = "vamat_msgs/msg/AdaptiveStep"
 VOTE_TYPE = "vamat_msgs/msg/MaterialVote"

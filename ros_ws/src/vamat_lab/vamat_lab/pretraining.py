@@ -24,11 +24,12 @@ import torch
 from torch import distributed as dist
 from tqdm import tqdm
 
-from vamat_classify.core.dataset import MODALITIES, DatasetError, ModalityDataset
+from vamat_classify.core.dataset import DatasetError, ModalityDataset
 from vamat_classify.core.models import MaterialNet
 from vamat_classify.core.preprocess import PreprocessConfig, Preprocessor
 from vamat_classify.core.priors import PRIOR_INFO, prior_weights
 from vamat_classify.core.training import PreparedDataset, fit, recipe
+from vamat_common.vocabulary import MODALITIES
 
 LOGGER = logging.getLogger(__name__)
 

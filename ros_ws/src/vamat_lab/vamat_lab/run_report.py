@@ -20,13 +20,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from vamat_bag.reader import BagReader  # noqa: E402
-from vamat_lab.run_results import (  # noqa: E402
-    EPISODE_TYPE,
-    MODALITIES,
-    EpisodeResult,
-    accuracy_by_strategy,
-    format_table,
-)
+from vamat_common.vocabulary import MODALITIES  # noqa: E402
+from vamat_lab.run_results import EPISODE_TYPE, EpisodeResult, accuracy_by_strategy, format_table  # noqa: E402
 
 logger = logging.getLogger(__name__)
 

@@ -14,13 +14,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from vamat_bag.reader import BagReader
+from vamat_common.vocabulary import MODALITIES, EpisodeEventKind, Outcome
 
 EPISODE_TYPE = "vamat_msgs/msg/EpisodeEvent"
 DECISION_TYPE = "vamat_msgs/msg/MaterialDecision"
 LABEL_TYPE = "vamat_msgs/msg/MaterialLabel"
-#: EpisodeEvent.event values (vamat_msgs/msg/EpisodeEvent: START=0, END=1, ABORT=2).
-EVENT_END, EVENT_ABORT = 1, 2
-MODALITIES = ("vision", "touch", "audio")
 
 
 @dataclass(frozen=True)
@@ -33,7 +31,7 @@ class EpisodeResult:
     truth: str | None  # the object's material; None when no bag holds its ground truth
     predicted: str | None  # the fused decision; None when none was recorded
     modality_predictions: dict[str, str] = field(default_factory=dict)  # modality -> its majority vote
-    outcome: str = "decided"  # decided, undecided (ended without decision), aborted, unfinished
+    outcome: Outcome = Outcome.DECIDED  # decided, undecided (ended without decision), aborted, unfinished
     message: str = ""  # the reason of an abort
     probes: int = 0  # samples the decision used, all modalities
     cost_s: float = 0.0  # robot time of its probes (the orchestrator's costs)
@@ -91,23 +89,23 @@ def episode_results(bag_dirs: Sequence[Path], ground_truth_bags: Sequence[Path] 
                       if type_name in (EPISODE_TYPE, DECISION_TYPE)}
             for message in reader.messages(list(wanted)) if wanted else ():
                 msg = message.message
-                episode = episodes.setdefault(msg.episode_id, {"outcome": "unfinished"})
+                episode = episodes.setdefault(msg.episode_id, {"outcome": Outcome.UNFINISHED})
                 if message.type_name == DECISION_TYPE:
                     episode["decision"] = msg
                     continue
                 episode.update(object_id=msg.object_id, strategy=msg.strategy)
-                if msg.event == EVENT_ABORT:
-                    episode.update(outcome="aborted", message=msg.message)
-                elif msg.event == EVENT_END:
-                    episode["outcome"] = "ended"
+                if msg.event == EpisodeEventKind.ABORT:
+                    episode.update(outcome=Outcome.ABORTED, message=msg.message)
+                elif msg.event == EpisodeEventKind.END:
+                    episode["outcome"] = Outcome.ENDED
     results = []
     for episode_id, episode in episodes.items():
         if "object_id" not in episode:  # a decision whose episode events were not recorded
             continue
         decision = episode.get("decision")
         outcome = episode["outcome"]
-        if outcome == "ended" or (decision is not None and outcome == "unfinished"):
-            outcome = "decided" if decision is not None else "undecided"
+        if outcome == Outcome.ENDED or (decision is not None and outcome == Outcome.UNFINISHED):
+            outcome = Outcome.DECIDED if decision is not None else Outcome.UNDECIDED
         results.append(EpisodeResult(
             episode_id=episode_id, object_id=episode["object_id"], strategy=episode["strategy"],
             truth=truth.get(episode["object_id"]),
@@ -125,7 +123,7 @@ def accuracy_by_strategy(results: Iterable[EpisodeResult],
     """Return the accuracy of the fusion (or of one modality) per strategy, strategies sorted."""
     counts: dict[str, list[int]] = {}
     for result in results:
-        if result.truth is None or result.outcome not in ("decided", "undecided"):
+        if result.truth is None or result.outcome not in (Outcome.DECIDED, Outcome.UNDECIDED):
             continue
         correct = result.correct(modality)
         tally = counts.setdefault(result.strategy, [0, 0, 0])
@@ -140,7 +138,8 @@ def format_table(results: Sequence[EpisodeResult]) -> str:
     header = ("episode", "object", "strategy", "truth", "fusion", *MODALITIES, "")
     rows = [header]
     for result in results:
-        mark = {True: "ok", False: "WRONG", None: result.outcome if result.outcome != "decided" else "?"}
+        undecided = result.outcome if result.outcome != Outcome.DECIDED else "?"
+        mark = {True: "ok", False: "WRONG", None: undecided}
         rows.append((result.episode_id, result.object_id, result.strategy, result.truth or "?",
                      result.predicted or "-", *(result.modality_predictions.get(m, "-") for m in MODALITIES),
                      mark[result.correct()]))
@@ -153,7 +152,7 @@ def format_table(results: Sequence[EpisodeResult]) -> str:
         per_modality = ", ".join(f"{m} {accuracy_by_strategy(results, m)[strategy]}" for m in MODALITIES)
         probes = probe_summary(results, strategy)
         lines.append(f"accuracy {strategy}: fusion {accuracy}; {per_modality}{probes}")
-    aborted = [result for result in results if result.outcome == "aborted"]
+    aborted = [result for result in results if result.outcome == Outcome.ABORTED]
     for result in aborted:
         lines.append(f"aborted {result.episode_id}: {result.message}")
     return "\n".join(lines)

@@ -31,9 +31,9 @@ from vamat_attention.core.weights import WEIGHT_METHODS, feature_weights
 from vamat_common.parameters import described
 from vamat_common.surface import accepted_approaches
 from vamat_common.text import shown
+from vamat_common.vocabulary import PLANNED_STRATEGIES, Strategy
 
 LOGGER = logging.getLogger(__name__)
-STRATEGIES = ("attention", "random")
 #: A planned point lies on the surface: it must be within this share of the object's size of it.
 PLANNED_TOLERANCE_SHARE = 1e-6
 #: Times the random planner draws again for points a sensor would refuse (none on a closed solid).
@@ -179,7 +179,7 @@ class AttentionPlanner:
              capture: CaptureFn | None = None) -> Plan:
         """Return the plan of ``strategy``; raise PlanningError for a request that cannot be planned."""
         self.check_request(strategy, mesh, n_views, n_points)
-        if strategy == "random":
+        if not Strategy(strategy).traits.salient:
             return self.plan_random(mesh, n_views, n_points, seed)
         if capture is None:
             raise PlanningError("the attention strategy needs a camera")
@@ -191,8 +191,8 @@ class AttentionPlanner:
 
     def check_request(self, strategy: str, mesh: trimesh.Trimesh | None, n_views: int, n_points: int) -> None:
         """Raise PlanningError unless a plan of ``strategy`` can be made on ``mesh``."""
-        if strategy not in STRATEGIES:
-            raise PlanningError(f"unknown strategy {shown(strategy)}; known: {', '.join(STRATEGIES)}")
+        if strategy not in PLANNED_STRATEGIES:
+            raise PlanningError(f"unknown strategy {shown(strategy)}; known: {', '.join(PLANNED_STRATEGIES)}")
         if not (1 <= n_views <= self.config.max_views and 1 <= n_points <= self.config.max_points):
             raise PlanningError(f"n_views must be in [1, {self.config.max_views}] and n_points in "
                                 f"[1, {self.config.max_points}] (got {n_views}, {n_points})")
@@ -223,7 +223,7 @@ class AttentionPlanner:
         if len(points) < n_points:
             raise PlanningError(f"only {len(points)} of {n_points} random points meet the surface as the "
                                 "sensors require (is the mesh a closed solid?)")
-        return Plan("random", points, poses, np.zeros(n_views), {}, [], {})
+        return Plan(Strategy.RANDOM, points, poses, np.zeros(n_views), {}, [], {})
 
     def view_maps(self, mesh: trimesh.Trimesh, shot: Capture) -> dict[str, np.ndarray]:
         """Return the eight conspicuity maps of one exploration view.
@@ -239,7 +239,7 @@ class AttentionPlanner:
 
         ``all_maps``: each capture's ``view_maps``, when the caller computed them already.
         """
-        self.check_request("attention", mesh, n_views, n_points)
+        self.check_request(Strategy.ATTENTION, mesh, n_views, n_points)
         cfg = self.config
         if not captures or (all_maps is not None and len(all_maps) != len(captures)):
             raise PlanningError("the attention strategy needs exploration views (and one map set each)")
@@ -276,7 +276,7 @@ class AttentionPlanner:
         timings["viewpoints"] = time.perf_counter() - start
         LOGGER.info("attention plan: %d interest points (%d found), %d viewpoints, timings %s",
                     len(interest), len(merged), len(search.poses), timings)
-        return Plan("attention", interest, search.poses, search.scores,
+        return Plan(Strategy.ATTENTION, interest, search.poses, search.scores,
                     {name: weights[name] for name in FEATURE_NAMES}, views, timings)
 
 

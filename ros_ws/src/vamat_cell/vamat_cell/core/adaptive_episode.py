@@ -16,7 +16,8 @@ from typing import Any, Protocol
 import numpy as np
 
 from vamat_cell.core.episodes import EpisodeSpec
-from vamat_classify.core.adaptive import MODALITIES, AdaptiveConfig, Probe, Stop, decide
+from vamat_classify.core.adaptive import AdaptiveConfig, Probe, Stop, decide
+from vamat_common.vocabulary import MODALITIES
 
 
 @dataclass(frozen=True)

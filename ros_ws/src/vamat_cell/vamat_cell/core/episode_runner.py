@@ -13,7 +13,6 @@ node implements ``CellSensing`` with service calls and publishers, a test with p
 
 from __future__ import annotations
 
-import enum
 import threading
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
@@ -24,18 +23,7 @@ from vamat_cell.core.adaptive_episode import AdaptiveSensing, plan_cost, run_ada
 from vamat_cell.core.episodes import EpisodeSpec
 from vamat_cell.core.service_calls import EpisodeAbortedError
 from vamat_classify.core.adaptive import AdaptiveConfig
-
-#: The cell's modalities, in the order their streams start.
-MODALITIES = ("vision", "touch", "audio")
-PLAN_TAKEN = "plan"  # the stop reason of a fixed plan's END: every planned sample taken
-
-
-class EpisodeEventKind(enum.IntEnum):
-    """What ``cell/episode`` announces (the values of vamat_msgs/EpisodeEvent)."""
-
-    START = 0
-    END = 1
-    ABORT = 2
+from vamat_common.vocabulary import MODALITIES, EpisodeEventKind, Outcome, StopReason, Strategy
 
 
 class CellSensing(AdaptiveSensing, Protocol):
@@ -65,12 +53,12 @@ class CellSensing(AdaptiveSensing, Protocol):
 @dataclass(frozen=True)
 class EpisodeOutcome:
     spec: EpisodeSpec
-    status: str  # "decided", "ended" (collecting) or "aborted"
+    status: Outcome  # decided, ended (collecting) or aborted
     detail: str = ""  # the decided material, or why the episode was aborted
 
     @property
     def aborted(self) -> bool:
-        return self.status == "aborted"
+        return self.status == Outcome.ABORTED
 
 
 class EpisodeRunner:
@@ -100,28 +88,28 @@ class EpisodeRunner:
         try:
             self.sensing.load_object(spec)
             plan = self.sensing.plan(spec)
-            if spec.strategy == "adaptive":
+            if Strategy(spec.strategy).traits.adaptive:
                 stop_reason, cost_s = run_adaptive(self.sensing, spec, plan, self.adaptive, counts)
             else:
                 self._sense(self.sensing.sample_streams(spec, plan), counts)
-                stop_reason, cost_s = PLAN_TAKEN, plan_cost(counts, self.adaptive)
+                stop_reason, cost_s = StopReason.PLAN, plan_cost(counts, self.adaptive)
         except EpisodeAbortedError as error:
             self._warn(f"{spec.episode_id} aborted: {error}")
             self.sensing.publish_event(spec, EpisodeEventKind.ABORT, counts, str(error))
-            return EpisodeOutcome(spec, "aborted", str(error))
+            return EpisodeOutcome(spec, Outcome.ABORTED, str(error))
         self.sensing.publish_event(spec, EpisodeEventKind.END, counts, "", stop_reason, cost_s)
         if not self.wait_for_decision:
-            return EpisodeOutcome(spec, "ended")
+            return EpisodeOutcome(spec, Outcome.ENDED)
         try:
             decided = self.sensing.wait_for_decision(spec.episode_id)
             reason = "no fused decision came in time"
         except EpisodeAbortedError as error:
             decided, reason = None, str(error)
         if decided:
-            return EpisodeOutcome(spec, "decided", decided)
+            return EpisodeOutcome(spec, Outcome.DECIDED, decided)
         self._warn(f"{spec.episode_id} aborted: {reason}")
         self.sensing.publish_event(spec, EpisodeEventKind.ABORT, counts, reason)
-        return EpisodeOutcome(spec, "aborted", reason)
+        return EpisodeOutcome(spec, Outcome.ABORTED, reason)
 
     def _sense(self, streams: Mapping[str, Iterable[Any]], counts: dict[str, int]) -> None:
         """Take every modality's samples: one job per modality, run at once or one after another."""

@@ -10,11 +10,7 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass
 
-STRATEGIES = ("attention", "random", "adaptive")
-DEFAULT_STRATEGIES = ("attention", "random")  # the study's; adaptive is asked for
-#: The plan a strategy probes from: adaptive chooses among the attention plan's candidates, with
-#: the attention episode's seeds, so that its samples are the ones attention would take.
-PLANNED_AS = {"adaptive": "attention"}
+from vamat_common.vocabulary import STRATEGIES, Strategy
 
 
 @dataclass(frozen=True)
@@ -40,9 +36,10 @@ class EpisodeSpec:
     seed: int
 
     @property
-    def plan_strategy(self) -> str:
-        """The strategy the planner is asked for."""
-        return PLANNED_AS.get(self.strategy, self.strategy)
+    def plan_strategy(self) -> Strategy:
+        """The strategy the planner is asked for: adaptive chooses among the attention plan's
+        candidates, with the attention episode's seeds, so its samples are the ones attention takes."""
+        return Strategy(self.strategy).traits.planned_as
 
     def sample_seed(self, modality: str, index: int) -> int:
         """Seed of one capture or probe (lighting, sensor noise)."""
@@ -72,6 +69,6 @@ def plan_episodes(object_ids: list[str], strategies: list[str], counts: dict[str
                 object_id=object_id,
                 strategy=strategy,
                 counts=counts[strategy],
-                seed=derive_seed(run_seed, object_id, PLANNED_AS.get(strategy, strategy)),
+                seed=derive_seed(run_seed, object_id, Strategy(strategy).traits.planned_as),
             ))
     return episodes

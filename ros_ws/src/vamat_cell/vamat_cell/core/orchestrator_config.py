@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from vamat_cell.core.episodes import DEFAULT_STRATEGIES, SampleCounts
+from vamat_cell.core.episodes import SampleCounts
 from vamat_cell.core.service_calls import RetryPolicy
 from vamat_classify.core.adaptive import (
     DEFAULT_COSTS_S,
@@ -18,6 +18,7 @@ from vamat_classify.core.adaptive import (
     AdaptiveConfig,
 )
 from vamat_common.parameters import described
+from vamat_common.vocabulary import DEFAULT_STRATEGIES, STRATEGY_TRAITS, Strategy
 
 
 @dataclass(frozen=True)
@@ -91,7 +92,8 @@ class OrchestratorConfig:
         for counts in self.counts.values():
             counts.validate()
         _ = self.adaptive  # building it refuses a probe budget of 0, a bad threshold or cost
-        if "adaptive" in self.strategies and not self.wait_for_decision:
+        if any(STRATEGY_TRAITS[s].adaptive for s in self.strategies if s in STRATEGY_TRAITS) \
+                and not self.wait_for_decision:
             raise ValueError("the adaptive strategy needs wait_for_decision: it decides by the posterior")
         if self.posterior_timeout_s <= 0:
             raise ValueError("posterior_timeout_s must be positive")
@@ -99,9 +101,9 @@ class OrchestratorConfig:
     @property
     def counts(self) -> dict[str, SampleCounts]:
         return {
-            "attention": SampleCounts(self.attention_views, self.attention_points),
-            "random": SampleCounts(self.random_views, self.random_points),
-            "adaptive": SampleCounts(self.adaptive_views, self.adaptive_points),
+            Strategy.ATTENTION: SampleCounts(self.attention_views, self.attention_points),
+            Strategy.RANDOM: SampleCounts(self.random_views, self.random_points),
+            Strategy.ADAPTIVE: SampleCounts(self.adaptive_views, self.adaptive_points),
         }
 
     @property

@@ -24,16 +24,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vamat_classify.core.calibration import log_probabilities
+from vamat_common.vocabulary import MODALITIES, StopReason  # ties go in MODALITIES' order, after cost
 
-MODALITIES = ("vision", "touch", "audio")  # the order ties are broken in, after cost
 #: Seconds of robot time per probe. A view moves the camera and captures without contact; a strike
 #: approaches, strikes, records the 2 s clip and retracts; a press approaches slowly under force
 #: control up to 10 N, holds for the image and retracts.
 DEFAULT_COSTS_S = {"vision": 1.0, "touch": 4.0, "audio": 3.0}
 DEFAULT_THRESHOLD = 0.95
 DEFAULT_MAX_PROBES = 12  # the attention episode's fixed 4 views, 4 presses and 4 strikes
-CONFIDENT, BUDGET, EXHAUSTED = "confident", "budget", "exhausted"
-STOP_REASONS = (CONFIDENT, BUDGET, EXHAUSTED)
 LAPLACE_ALPHA = 1.0
 
 
@@ -74,7 +72,7 @@ class Probe:
 
 @dataclass(frozen=True)
 class Stop:
-    reason: str  # one of STOP_REASONS
+    reason: StopReason  # confident, budget or exhausted
 
 
 class LikelihoodModel:
@@ -130,16 +128,16 @@ def decide(config: AdaptiveConfig, posterior_now: np.ndarray, gains: Mapping[str
     next candidate is the first unused one of the plan.
     """
     if np.size(posterior_now) and float(np.max(posterior_now)) >= config.threshold:
-        return Stop(CONFIDENT)
+        return Stop(StopReason.CONFIDENT)
     if sum(used.values()) >= config.max_probes:
-        return Stop(BUDGET)
+        return Stop(StopReason.BUDGET)
     remaining = [m for m in MODALITIES if left.get(m, 0) > 0]
     if not remaining:
-        return Stop(EXHAUSTED)
+        return Stop(StopReason.EXHAUSTED)
     fitting = [m for m in remaining
                if not config.max_cost_s or spent_cost_s + config.costs_s[m] <= config.max_cost_s + 1e-9]
     if not fitting:
-        return Stop(BUDGET)
+        return Stop(StopReason.BUDGET)
     best = min(fitting, key=lambda m: (-gains.get(m, 0.0) / config.costs_s[m], config.costs_s[m],
                                        MODALITIES.index(m)))
     return Probe(best, used.get(best, 0))

@@ -19,9 +19,6 @@ import numpy as np
 
 LOGGER = logging.getLogger(__name__)
 
-#: Modalities of the cell, in the order fusion concatenates them.
-MODALITIES: tuple[str, ...] = ("vision", "touch", "audio")
-
 
 class DatasetError(ValueError):
     """A dataset, cache or split request is inconsistent."""

@@ -22,6 +22,7 @@ from vamat_classify.core.adaptive import LikelihoodModel
 from vamat_classify.core.fusion import fused_probabilities
 from vamat_classify.core.models import FusionMLP
 from vamat_classify.core.voting import majority_vote
+from vamat_common.vocabulary import MODALITIES, STRATEGY_TRAITS
 
 
 @dataclass(frozen=True)
@@ -96,7 +97,8 @@ class EpisodeFuser:
 
     def start(self, episode_id: str, strategy: str) -> None:
         """Begin an episode; an adaptive one gets posteriors from now on, the first without votes."""
-        self._episodes.setdefault(episode_id, _Episode()).adaptive = strategy == "adaptive"
+        traits = STRATEGY_TRAITS.get(strategy)  # an unknown strategy is not adaptive
+        self._episodes.setdefault(episode_id, _Episode()).adaptive = traits is not None and traits.adaptive
 
     def add_vote(self, episode_id: str, vote: Vote) -> None:
         """Store a vote, its probabilities reordered to this fuser's labels."""
@@ -125,13 +127,13 @@ class EpisodeFuser:
         episode = self._episodes.get(episode_id)
         if episode is None or not episode.adaptive or not self.labels:
             return None
-        counts = {m: episode.prefix(m) for m in adaptive.MODALITIES}
+        counts = {m: episode.prefix(m) for m in MODALITIES}
         if tuple(counts.values()) == episode.posted:
             return None
         episode.posted = tuple(counts.values())
-        p = adaptive.posterior([episode.votes[m][i].probabilities for m in adaptive.MODALITIES
+        p = adaptive.posterior([episode.votes[m][i].probabilities for m in MODALITIES
                                 for i in range(counts[m])], len(self.labels))
-        gains = {**dict.fromkeys(adaptive.MODALITIES, 0.0), **adaptive.expected_gains(p, self.likelihoods)}
+        gains = {**dict.fromkeys(MODALITIES, 0.0), **adaptive.expected_gains(p, self.likelihoods)}
         return Posterior(episode_id, counts, self.labels, p, gains)
 
     def abort(self, episode_id: str) -> None:

@@ -18,11 +18,12 @@ from torch.utils.data import DataLoader
 
 from vamat_classify.core import calibration, fusion
 from vamat_classify.core.classifier import MaterialClassifier
-from vamat_classify.core.dataset import MODALITIES, DatasetError, ModalityDataset, ObjectSplit
+from vamat_classify.core.dataset import DatasetError, ModalityDataset, ObjectSplit
 from vamat_classify.core.models import MaterialNet
 from vamat_classify.core.preprocess import PreprocessConfig, Preprocessor
 from vamat_classify.core.priors import initialisation_name, weights_file
 from vamat_classify.core.training import EpochStats, PreparedDataset, TrainConfig, evaluate, fit
+from vamat_common.vocabulary import MODALITIES
 
 LOGGER = logging.getLogger(__name__)
 

@@ -14,7 +14,8 @@ import numpy as np
 import torch
 from torchvision.transforms import v2
 
-from vamat_classify.core.dataset import MODALITIES, DatasetError
+from vamat_classify.core.dataset import DatasetError
+from vamat_common.vocabulary import MODALITIES
 
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)

@@ -22,9 +22,10 @@ from torch import nn
 from torch.nn.parallel import DistributedDataParallel
 from torch.utils.data import DataLoader, Dataset, DistributedSampler, WeightedRandomSampler
 
-from vamat_classify.core.dataset import MODALITIES, DatasetError, ModalityDataset
+from vamat_classify.core.dataset import DatasetError, ModalityDataset
 from vamat_classify.core.models import BACKBONES
 from vamat_classify.core.preprocess import Preprocessor
+from vamat_common.vocabulary import MODALITIES
 
 LOGGER = logging.getLogger(__name__)
 
