@@ -14,9 +14,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import rclpy
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -32,9 +31,10 @@ from vamat_bag.playback import (
 )
 from vamat_bag.reader import BagReadError
 from vamat_cell.core.decisions import DecisionBoard
-from vamat_cell.spinning import SpinningThread
-from vamat_common.nodes import declare_parameters
+from vamat_common.nodes import NodeJob, declare_parameters, spin_node
+from vamat_common.parameters import config_from_parameters, described, parameter_table
 from vamat_common.qos import VOTES_INPUT
+from vamat_common.spinning import SpinningThread
 from vamat_msgs.msg import EpisodeEvent, MaterialDecision
 
 #: Exit status when the bag cannot be replayed (missing, unreadable, no wanted topic).
@@ -49,33 +49,44 @@ ACK_TIMEOUT_S = 10.0
 class BagPlayerConfig:
     """The player's parameters, validated."""
 
-    bag: Path
-    rate: float
-    topics: TopicSelection
-    subscriber_timeout_s: float
-    min_subscribers: int
-    start_delay_s: float
-    wait_for_decision: bool
-    decision_timeout_s: float
-    queue_depth: int
-    exit_when_done: bool
+    bag: str = described("", "the bag folder (or its .mcap file) to replay; required")
+    rate: float = described(1.0, "speed: 1.0 the recorded timing, 2.0 twice as fast, 0 as fast as possible")
+    topics: tuple[str, ...] = described(DEFAULT_TOPICS, "regular expressions of the recorded topics to "
+                                        "replay (whole name, leading '/' optional); never ground truth")
+    subscriber_timeout_s: float = described(30.0, "longest wait for the replayed topics' subscribers, s")
+    min_subscribers: int = described(
+        1, "matched subscribers each replayed cell or volatile topic needs to start")
+    start_delay_s: float = described(1.0, "pause once they are there, s: the rest of the graph (votes to "
+                                          "fusion) matches meanwhile")
+    wait_for_decision: bool = described(True, "after an episode's END wait for its fusion/decision")
+    decision_timeout_s: float = described(
+        60.0, "longest wait for one decision, s (then go on with a warning)")
+    queue_depth: int = described(1000, "keep-last depth of every publisher, messages")
+    exit_when_done: bool = described(True, "exit (status 0) once every message is published")
 
     def __post_init__(self) -> None:
-        if not str(self.bag):
+        if not self.bag:
             raise ValueError("parameter 'bag' is required: the bag folder or .mcap file to replay")
         if min(self.rate, self.subscriber_timeout_s, self.start_delay_s, self.decision_timeout_s) < 0:
             raise ValueError("rate, subscriber_timeout_s, start_delay_s and decision_timeout_s must be >= 0")
         if self.min_subscribers < 0 or self.queue_depth < 1:
             raise ValueError("min_subscribers must be >= 0 and queue_depth >= 1")
+        _ = self.selection  # refuses a bad pattern
+
+    @property
+    def selection(self) -> TopicSelection:
+        return TopicSelection(self.topics)
 
 
 class BagPlayerNode(Node):
     """Publishes one bag's selected topics once, paced by ``rate``."""
 
-    def __init__(self) -> None:
+    def __init__(self, spinning: SpinningThread) -> None:
         super().__init__("bag_player")
-        self.config = self._read_config()
-        self.reader = PlaybackReader(self.config.bag, self.config.topics)
+        self.spinning = spinning
+        values = declare_parameters(self, parameter_table(BagPlayerConfig))
+        self.config: BagPlayerConfig = config_from_parameters(BagPlayerConfig, values)
+        self.reader = PlaybackReader(Path(self.config.bag), self.config.selection)
         self._outputs = {topic.topic: self._create_publisher(topic)
                             for topic in self.reader.playback_topics}
         self._decisions = DecisionBoard()
@@ -83,30 +94,6 @@ class BagPlayerNode(Node):
                                  lambda msg: self._decisions.post(msg.episode_id, msg), VOTES_INPUT)
         names = ", ".join(self._outputs)
         self.get_logger().info(f"replaying {names} of {self.reader.path} at rate {self.config.rate or 'max'}")
-
-    def _read_config(self) -> BagPlayerConfig:
-        parameters = {
-            "bag": ("", "the bag folder (or its .mcap file) to replay; required"),
-            "rate": (1.0, "speed: 1.0 the recorded timing, 2.0 twice as fast, 0 as fast as possible"),
-            "topics": (list(DEFAULT_TOPICS), "regular expressions of the recorded topics to replay "
-                                             "(whole name, leading '/' optional); never ground truth"),
-            "subscriber_timeout_s": (30.0, "longest wait for the replayed topics' subscribers, s"),
-            "min_subscribers": (1, "matched subscribers each replayed cell or volatile topic needs to start"),
-            "start_delay_s": (1.0, "pause once they are there, s: the rest of the graph (votes to "
-                                   "fusion) matches meanwhile"),
-            "wait_for_decision": (True, "after an episode's END wait for its fusion/decision"),
-            "decision_timeout_s": (60.0, "longest wait for one decision, s (then go on with a warning)"),
-            "queue_depth": (1000, "keep-last depth of every publisher, messages"),
-            "exit_when_done": (True, "exit (status 0) once every message is published"),
-        }
-        value = declare_parameters(self, parameters)
-        return BagPlayerConfig(
-            bag=Path(value["bag"]), rate=float(value["rate"]), topics=TopicSelection(tuple(value["topics"])),
-            subscriber_timeout_s=float(value["subscriber_timeout_s"]),
-            min_subscribers=value["min_subscribers"], start_delay_s=float(value["start_delay_s"]),
-            wait_for_decision=value["wait_for_decision"],
-            decision_timeout_s=float(value["decision_timeout_s"]),
-            queue_depth=value["queue_depth"], exit_when_done=value["exit_when_done"])
 
     def _create_publisher(self, topic: PlaybackTopic):
         qos = QoSProfile(
@@ -171,28 +158,20 @@ class BagPlayerNode(Node):
                                       f"{self.config.decision_timeout_s} s; going on")
 
 
+def replay(node: BagPlayerNode) -> int:
+    """Publish the bag; unless the player exits when done, serve on until shut down."""
+    node.play()
+    if not node.config.exit_when_done:
+        node.spinning.join()
+    return 0
+
+
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    node = None
-    spinning = SpinningThread(MultiThreadedExecutor())
-    exit_code = 0
-    try:
-        node = BagPlayerNode()
-        spinning.start(node)
-        node.play()
-        if not node.config.exit_when_done:
-            spinning.join()
-    except (BagReadError, PlaybackError, ValueError, OSError) as error:
-        rclpy.logging.get_logger("bag_player").error(f"cannot replay: {error}")
-        exit_code = EXIT_BAD_BAG
-    except (KeyboardInterrupt, ExternalShutdownException):
-        exit_code = EXIT_INTERRUPTED
-    finally:
-        spinning.stop()  # before the node goes: a node destroyed under a spinning executor aborts
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return exit_code
+    # Several threads spin the node: a replay's publishers and the decisions it waits for.
+    bad_bag = dict.fromkeys((BagReadError, PlaybackError, ValueError, OSError), EXIT_BAD_BAG)
+    job = NodeJob(replay, executor=MultiThreadedExecutor, failures=bad_bag, failure="cannot replay",
+                  interrupted=EXIT_INTERRUPTED)
+    return spin_node(BagPlayerNode, args, logger_name="bag_player", job=job)
 
 
 if __name__ == "__main__":

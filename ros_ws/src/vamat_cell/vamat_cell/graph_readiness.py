@@ -25,7 +25,7 @@ from rclpy.parameter_client import AsyncParameterClient
 from rclpy.publisher import Publisher
 
 from vamat_cell.core.topic_selection import TopicFilter
-from vamat_cell.spinning import SpinningThread
+from vamat_common.spinning import SpinningThread
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,6 @@ import time
 from collections.abc import Iterable, Iterator, Mapping
 from typing import Any
 
-import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -38,36 +37,29 @@ from std_srvs.srv import Trigger
 from vamat_cell import conversions
 from vamat_cell.core.adaptive_episode import PosteriorView, Step
 from vamat_cell.core.decisions import DecisionBoard
-from vamat_cell.core.episode_runner import (
-    MODALITIES,
-    EpisodeEventKind,
-    EpisodeOutcome,
-    EpisodeRunner,
-    run_summary,
-)
+from vamat_cell.core.episode_runner import EpisodeOutcome, EpisodeRunner, run_summary
 from vamat_cell.core.episodes import EpisodeSpec, plan_episodes
 from vamat_cell.core.orchestrator_config import OrchestratorConfig
 from vamat_cell.core.service_calls import EpisodeAbortedError, RetryingCaller
 from vamat_cell.graph_readiness import Listeners, endpoints, wait_for_listeners
-from vamat_cell.spinning import SpinningThread
 from vamat_classify.core.adaptive import AdaptiveConfig
-from vamat_common.nodes import declare_parameters
+from vamat_common.nodes import NodeJob, declare_parameters, spin_node
 from vamat_common.parameters import config_from_parameters, parameter_table
 from vamat_common.qos import CELL_STREAM, SERVICES, VOTES_INPUT
+from vamat_common.spinning import SpinningThread
+from vamat_common.vocabulary import MODALITIES, EpisodeEventKind, Modality
 from vamat_msgs.msg import AdaptiveStep, EpisodeEvent, MaterialDecision, MaterialPosterior, Sample
 from vamat_msgs.srv import CaptureView, ImpactProbe, ListObjects, LoadObject, PlanSampling, TactileProbe
 
+#: The service type that senses each modality (``Modality.sensing`` names the service and the type).
+SENSING_TYPES = {Modality.VISION: CaptureView, Modality.TOUCH: TactileProbe, Modality.AUDIO: ImpactProbe}
 #: The services an episode calls, with their types.
 SERVICE_TYPES = {
     "scene/list_objects": ListObjects,
     "scene/load_object": LoadObject,
     "attention/plan": PlanSampling,
-    "camera/capture": CaptureView,
-    "tactile/probe": TactileProbe,
-    "impact_audio/probe": ImpactProbe,
+    **{modality.sensing.service: srv_type for modality, srv_type in SENSING_TYPES.items()},
 }
-#: Which service senses each modality.
-SENSING_SERVICES = {"vision": "camera/capture", "touch": "tactile/probe", "audio": "impact_audio/probe"}
 
 
 class OrchestratorNode(Node):
@@ -103,7 +95,7 @@ class OrchestratorNode(Node):
         }
         self._episode_pub = self.create_publisher(EpisodeEvent, "cell/episode", CELL_STREAM)
         self._sample_pubs = {
-            m: self.create_publisher(Sample, f"cell/samples/{m}", CELL_STREAM) for m in MODALITIES
+            m: self.create_publisher(Sample, m.sample_topic, CELL_STREAM) for m in MODALITIES
         }
         self._step_pub = self.create_publisher(AdaptiveStep, "cell/adaptive/steps", CELL_STREAM)
         self._decisions = DecisionBoard()
@@ -224,7 +216,7 @@ class OrchestratorNode(Node):
             """One modality's samples; a function, so that each stream keeps its own modality."""
             requests = [self._request(spec, plan, modality, index)
                         for index in range(self.candidates(plan)[modality])]
-            answers = self._callers[SENSING_SERVICES[modality]].answers(requests, depth)
+            answers = self._callers[Modality(modality).sensing.service].answers(requests, depth)
             for index, answer in enumerate(answers):
                 yield self._sample(spec, plan, modality, index, answer)
 
@@ -235,7 +227,8 @@ class OrchestratorNode(Node):
         return {"vision": len(plan.viewpoints.poses), "touch": points, "audio": points}
 
     def probe(self, spec: EpisodeSpec, plan: PlanSampling.Response, modality: str, rank: int) -> Sample:
-        answer = self._callers[SENSING_SERVICES[modality]].call(self._request(spec, plan, modality, rank))
+        caller = self._callers[Modality(modality).sensing.service]
+        answer = caller.call(self._request(spec, plan, modality, rank))
         return self._sample(spec, plan, modality, rank, answer)
 
     def _request(self, spec: EpisodeSpec, plan: PlanSampling.Response, modality: str, index: int) -> Any:
@@ -355,34 +348,18 @@ def posterior_key(episode_id: str, counts: tuple[int, ...]) -> str:
     return f"{episode_id}/{'/'.join(str(n) for n in counts)}"
 
 
-def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    node = None
-    spinning = SpinningThread(SingleThreadedExecutor())  # its callbacks are short: answers, decisions
-    exit_code = 0
-    try:
-        try:
-            node = OrchestratorNode(spinning)
-        except ValueError as error:  # a bad parameter: one line, not a traceback
-            rclpy.logging.get_logger("orchestrator").error(f"refusing to start: {error}")
-            return 2
-        spinning.start(node)
-        exit_code = node.run()
-        node.flush()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        exit_code = 130
-    except Exception:
-        # After a shutdown (a signal) a call or a publish of the running episode fails with an
-        # rcl error: that is a stop, not a crash.
-        if rclpy.ok():
-            raise
-        exit_code = 130
-    finally:
-        spinning.stop()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+def run_episodes(node: OrchestratorNode) -> int:
+    """Run every episode, then wait until the recorder has every message (an exit would drop them)."""
+    exit_code = node.run()
+    node.flush()
     return exit_code
+
+
+def main(args: list[str] | None = None) -> int:
+    # A bad parameter is a refusal to start: one line, exit code 2. One thread spins the node:
+    # its callbacks are short (answers, decisions).
+    return spin_node(OrchestratorNode, args, refusals={ValueError: 2}, logger_name="orchestrator",
+                     job=NodeJob(run_episodes, executor=SingleThreadedExecutor))
 
 
 if __name__ == "__main__":

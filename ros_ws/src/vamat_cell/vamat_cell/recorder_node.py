@@ -15,19 +15,16 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.exceptions import ParameterUninitializedException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from vamat_bag.message_definitions import MessageDefinitionError, resolve_message_class
 from vamat_bag.metadata import QosProfile
 from vamat_bag.writer import BagExistsError, BagWriter, BagWriterConfig
 from vamat_cell.core.topic_selection import SubscriptionQos, TopicFilter, adapted_qos
+from vamat_common.nodes import declare_parameters, spin_node
+from vamat_common.parameters import config_from_parameters, described, parameter_table
 
 #: Exit status when the run directory exists already (nothing was recorded).
 EXIT_BAG_EXISTS = 2
@@ -37,23 +34,39 @@ EXIT_BAG_EXISTS = 2
 class RecorderConfig:
     """The recorder's parameters, validated."""
 
-    output_dir: Path
-    run_id: str
-    topics: TopicFilter
-    writer: BagWriterConfig
-    discovery_period_s: float
-    queue_depth: int
-    resume: bool
+    output_dir: str = described("bags", "folder that holds one bag folder per run")
+    run_id: str = described("", "name of this run's bag folder; empty: the start time, YYYYmmdd-HHMMSS")
+    exclude_topics: tuple[str, ...] = described((), "regular expressions of topics not to record")
+    include_hidden: bool = described(False, "record hidden topics (a name part starting with '_'); "
+                                            "service events <srv>/_service_event are always recorded")
+    discovery_period_s: float = described(0.5, "how often the graph is searched for new topics, s")
+    queue_depth: int = described(1000, "keep-last depth of every subscription, messages")
+    chunk_size: int = described(256 * 1024, "MCAP chunk size, bytes")
+    compression: str = described(
+        "none", "MCAP chunk compression: none (least CPU), lz4 or zstd (smaller bags)")
+    flush_interval_s: float = described(
+        0.5, "flush the bag to disk at least this often, s (what a crash can lose)")
+    resume: bool = described(
+        True, "continue an unfinished bag of the same run id in a new file (after a crash)")
 
     def __post_init__(self) -> None:
         if not self.run_id or "/" in self.run_id:
             raise ValueError(f"run_id must be a non-empty folder name, got {self.run_id!r}")
         if self.discovery_period_s <= 0 or self.queue_depth <= 0:
             raise ValueError("discovery_period_s and queue_depth must be positive")
+        _, _ = self.topics, self.writer  # refuse a bad pattern, chunk size, compression or interval
 
     @property
     def bag_dir(self) -> Path:
-        return self.output_dir / self.run_id
+        return Path(self.output_dir) / self.run_id
+
+    @functools.cached_property
+    def topics(self) -> TopicFilter:
+        return TopicFilter(self.exclude_topics, self.include_hidden)
+
+    @functools.cached_property
+    def writer(self) -> BagWriterConfig:
+        return BagWriterConfig(self.chunk_size, self.compression, self.flush_interval_s)
 
 
 def offered_profile(qos: QoSProfile) -> QosProfile:
@@ -88,38 +101,9 @@ class RecorderNode(Node):
         self._discover()
 
     def _read_config(self) -> RecorderConfig:
-        parameters = {
-            "output_dir": ("bags", "folder that holds one bag folder per run"),
-            "run_id": ("", "name of this run's bag folder; empty: the start time, YYYYmmdd-HHMMSS"),
-            "exclude_topics": (Parameter.Type.STRING_ARRAY, "regular expressions of topics not to record"),
-            "include_hidden": (False, "record hidden topics (a name part starting with '_'); "
-                                      "service events <srv>/_service_event are always recorded"),
-            "discovery_period_s": (0.5, "how often the graph is searched for new topics, s"),
-            "queue_depth": (1000, "keep-last depth of every subscription, messages"),
-            "chunk_size": (256 * 1024, "MCAP chunk size, bytes"),
-            "compression": ("none", "MCAP chunk compression: none (least CPU), lz4 or zstd (smaller bags)"),
-            "flush_interval_s": (0.5, "flush the bag to disk at least this often, s (what a crash can lose)"),
-            "resume": (True, "continue an unfinished bag of the same run id in a new file (after a crash)"),
-        }
-        for name, (default, description) in parameters.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=description))
-        value = {name: self._parameter_value(name) for name in parameters}
-        return RecorderConfig(
-            output_dir=Path(value["output_dir"]),
-            run_id=value["run_id"] or time.strftime("%Y%m%d-%H%M%S"),
-            topics=TopicFilter(tuple(value["exclude_topics"] or ()), value["include_hidden"]),
-            writer=BagWriterConfig(value["chunk_size"], value["compression"], value["flush_interval_s"]),
-            discovery_period_s=value["discovery_period_s"],
-            queue_depth=value["queue_depth"],
-            resume=value["resume"],
-        )
-
-    def _parameter_value(self, name: str) -> object:
-        """Return a parameter's value; None for an array declared without default and not set."""
-        try:
-            return self.get_parameter(name).value
-        except ParameterUninitializedException:
-            return None
+        values = declare_parameters(self, parameter_table(RecorderConfig))
+        values["run_id"] = values["run_id"] or time.strftime("%Y%m%d-%H%M%S")
+        return config_from_parameters(RecorderConfig, values)
 
     def _discover(self) -> None:
         """Subscribe to the accepted topics that have publishers and are not recorded yet."""
@@ -170,26 +154,9 @@ class RecorderNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = RecorderNode()
-        rclpy.spin(node)
-    except BagExistsError as error:
-        rclpy.logging.get_logger("recorder").error(str(error))
-        return EXIT_BAG_EXISTS
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        # A signal that shuts the context down while the executor builds its wait set surfaces
-        # as an rcl error instead of ExternalShutdownException; after shutdown it is a stop.
-        if rclpy.ok():
-            raise
-    finally:
-        if node:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    # A run's bag that exists already is refused (a recording is never overwritten), as is a bad parameter.
+    return spin_node(RecorderNode, args, refusals={BagExistsError: EXIT_BAG_EXISTS, ValueError: 1},
+                     logger_name="recorder")
 
 
 if __name__ == "__main__":

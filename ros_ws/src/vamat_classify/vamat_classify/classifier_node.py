@@ -12,17 +12,17 @@ import sys
 import traceback
 from dataclasses import dataclass
 
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 
 from vamat_classify import conversions
 from vamat_classify.checkpoint import HOW_TO_TRAIN, CheckpointError, load_checkpoint
 from vamat_classify.core.classifier import MaterialClassifier
-from vamat_classify.core.dataset import MODALITIES
 from vamat_classify.latched_inputs import OpenEpisode, StartTime
 from vamat_common.conversions import sample_array
-from vamat_common.nodes import spin_node
+from vamat_common.nodes import declare_parameters, spin_node
+from vamat_common.parameters import config_from_parameters, described, parameter_table
 from vamat_common.qos import CELL_STREAM_INPUT, VOTES
+from vamat_common.vocabulary import MODALITIES
 from vamat_msgs.msg import EpisodeEvent, MaterialVote, Sample
 
 
@@ -32,32 +32,24 @@ class ClassifierStartError(RuntimeError):
 
 @dataclass(frozen=True)
 class ClassifierConfig:
-    modality: str
-    checkpoint: str
-    device: str
+    modality: str  # the node's entry point decides it, not a parameter
+    checkpoint: str = described("", "path of a vamat classifier checkpoint.pt written by scripts/train.py")
+    device: str = described("cpu", "torch device to classify on, e.g. cpu or cuda")
 
-    def validate(self) -> ClassifierConfig:
+    def __post_init__(self) -> None:
         if self.modality not in MODALITIES:
             raise ClassifierStartError(f"unknown modality {self.modality!r}; known: {list(MODALITIES)}")
         if not self.checkpoint:
             raise ClassifierStartError(f"no checkpoint configured for the {self.modality} classifier; "
                                        f"{HOW_TO_TRAIN} as -p checkpoint:=<path>")
-        return self
 
 
 class ClassifierNode(Node):
     def __init__(self, modality: str) -> None:
         super().__init__(f"{modality}_classifier")
         self.started = StartTime()
-        params = {
-            "checkpoint": ("", "path of a vamat classifier checkpoint.pt written by scripts/train.py"),
-            "device": ("cpu", "torch device to classify on, e.g. cpu or cuda"),
-        }
-        for name, (default, description) in params.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=description))
-        self.config = ClassifierConfig(modality, *(self.get_parameter(n).value for n in params)).validate()
-        self.add_on_set_parameters_callback(lambda _: SetParametersResult(
-            successful=False, reason="the checkpoint is loaded at start: restart the node to change it"))
+        values = declare_parameters(self, parameter_table(ClassifierConfig))  # read-only: loaded at start
+        self.config: ClassifierConfig = config_from_parameters(ClassifierConfig, values, modality=modality)
         try:
             payload = load_checkpoint(self.config.checkpoint, kind="classifier")
         except CheckpointError as error:

@@ -18,51 +18,45 @@ import traceback
 from dataclasses import dataclass
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from vamat_classify import conversions
 from vamat_classify.checkpoint import CheckpointError, load_checkpoint
 from vamat_classify.core.adaptive import LikelihoodModel
-from vamat_classify.core.dataset import MODALITIES
 from vamat_classify.core.episode import EpisodeFuser
 from vamat_classify.core.fusion import fusion_from_payload
 from vamat_classify.latched_inputs import StartTime
-from vamat_common.nodes import spin_node
+from vamat_common.nodes import declare_parameters, spin_node
+from vamat_common.parameters import config_from_parameters, described, parameter_table
 from vamat_common.qos import CELL_STREAM_INPUT, VOTES, VOTES_INPUT
+from vamat_common.vocabulary import MODALITIES
 from vamat_msgs.msg import EpisodeEvent, MaterialDecision, MaterialPosterior, MaterialVote
 
 
 @dataclass(frozen=True)
 class FusionNodeConfig:
-    fusion_checkpoint: str
-    grace_s: float
-    modalities: tuple[str, ...]
+    fusion_checkpoint: str = described("", "fusion checkpoint of scripts/train.py --fusion; empty: average")
+    grace_s: float = described(20.0, "seconds to wait after an episode END for votes still on their way")
+    modalities: tuple[str, ...] = described(MODALITIES, "modalities whose votes are fused")
 
-    def validate(self) -> FusionNodeConfig:
+    def __post_init__(self) -> None:
         unknown = set(self.modalities) - set(MODALITIES)
         if unknown or not self.modalities:
             raise ValueError(f"modalities must be a non-empty subset of {list(MODALITIES)}, "
                              f"got {self.modalities}")
         if self.grace_s < 0:
             raise ValueError(f"grace_s must be >= 0, got {self.grace_s}")
-        return self
 
 
 class FusionNode(Node):
     def __init__(self) -> None:
         super().__init__("fusion")
         self.started = StartTime()
-        params = {
-            "fusion_checkpoint": ("", "fusion checkpoint of scripts/train.py --fusion; empty: average"),
-            "grace_s": (20.0, "seconds to wait after an episode END for votes still on their way"),
-            "modalities": (list(MODALITIES), "modalities whose votes are fused"),
-        }
-        for name, (default, description) in params.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=description))
-        values = [self.get_parameter(n).value for n in params]
-        self.config = FusionNodeConfig(values[0], float(values[1]), tuple(values[2])).validate()
+        # grace_s may change while the node runs (on_set_parameters); the others are refused there.
+        values = declare_parameters(self, parameter_table(FusionNodeConfig), read_only=False)
+        self.config: FusionNodeConfig = config_from_parameters(FusionNodeConfig, values)
         mlp, mlp_modalities, labels, likelihoods = None, (), (), {}
         if self.config.fusion_checkpoint:
             payload = load_checkpoint(self.config.fusion_checkpoint, kind="fusion")

@@ -6,14 +6,18 @@ import ctypes
 import ctypes.util
 import gc
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
+from rclpy.exceptions import ParameterUninitializedException
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.service_introspection import ServiceIntrospectionState
+
+from vamat_common.spinning import SpinningThread
 
 #: How a service is introspected (``service_introspection`` parameters), by parameter value.
 INTROSPECTION = {
@@ -58,38 +62,82 @@ def declare_parameters(
         descriptor = ParameterDescriptor(description=description, read_only=read_only)
         empty = isinstance(default, list) and not default
         node.declare_parameter(name, Parameter.Type.STRING_ARRAY if empty else default, descriptor)
-        value = node.get_parameter(name).value
+        try:
+            value = node.get_parameter(name).value
+        except ParameterUninitializedException:  # an empty list default that was not given
+            value = None
         values[name] = [] if empty and value is None else value
     return values
 
 
+@dataclass(frozen=True)
+class NodeJob:
+    """A long job a node's main thread runs (episodes, a replay) while an executor serves its callbacks.
+
+    ``spin_node`` spins ``executor`` in a ``SpinningThread``, gives the thread to the node factory
+    (the job waits for its futures on it), then calls ``run(node)``, whose return is the exit code.
+    The errors of ``failures`` end the job (or its start) with their exit code and one line,
+    ``"<failure>: <error>"``; a stop (Ctrl-C, SIGTERM, a shutdown) exits with ``interrupted``.
+    """
+
+    run: Callable[[Any], int]
+    executor: Callable[[], Executor] = SingleThreadedExecutor
+    failures: Mapping[type[Exception], int] = field(default_factory=dict)
+    failure: str = "failed"
+    interrupted: int = 130
+
+
 def spin_node(
-    node_factory: Callable[[], Node],
+    node_factory: Callable[..., Node],
     args: list[str] | None = None,
     *,
     refusals: Mapping[type[Exception], int] | None = None,
     logger_name: str = "",
+    job: NodeJob | None = None,
 ) -> int:
-    """Run a node until Ctrl-C or shutdown (the Jazzy ``main`` pattern); return the exit code.
+    """Run a node until Ctrl-C or shutdown (the Jazzy ``main`` pattern), or its ``job``; return the exit code.
 
     ``refusals`` maps the errors a node raises when it refuses to start (a bad parameter, a
     missing model) to exit codes: the error is logged as one line under ``logger_name``, with no
-    traceback, and the launcher reports the code.
+    traceback, and the launcher reports the code. Without a job the node is spun in this thread
+    and ``node_factory`` takes no argument; with one it takes the ``SpinningThread``.
     """
     refusals = dict(refusals or {})
+    failures = dict(job.failures) if job else {}
+    logger = logger_name or "vamat"
     rclpy.init(args=args)
     node = None
+    spinning = SpinningThread(job.executor()) if job else None
     try:
         try:
-            node = node_factory()
+            node = node_factory(spinning) if spinning else node_factory()
         except tuple(refusals) as error:  # only while starting: a running node's errors are not refusals
-            rclpy.logging.get_logger(logger_name or "vamat").fatal(f"refusing to start: {error}")
-            return next(code for kind, code in refusals.items() if isinstance(error, kind))
-        rclpy.spin(node)
+            rclpy.logging.get_logger(logger).fatal(f"refusing to start: {error}")
+            return exit_code(refusals, error)
+        if spinning is None:
+            rclpy.spin(node)
+            return 0
+        spinning.start(node)
+        return job.run(node)
+    except tuple(failures) as error:
+        rclpy.logging.get_logger(logger).error(f"{job.failure}: {error}")
+        return exit_code(failures, error)
     except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        return job.interrupted if job else 0
+    except Exception:
+        # A signal's shutdown makes a call, a publish or the executor's wait set fail with an rcl
+        # error: after shutdown that is a stop, not a crash.
+        if rclpy.ok():
+            raise
+        return job.interrupted if job else 0
     finally:
+        if spinning is not None:
+            spinning.stop()  # before the node goes: a node destroyed under a spinning executor aborts
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+
+
+def exit_code(codes: Mapping[type[Exception], int], error: Exception) -> int:
+    """The exit code of the first kind in ``codes`` that ``error`` is."""
+    return next(code for kind, code in codes.items() if isinstance(error, kind))

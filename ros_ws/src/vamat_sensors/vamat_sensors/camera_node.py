@@ -6,6 +6,7 @@ and publishes the standard camera topics; nothing downstream knows the images ar
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 from geometry_msgs.msg import PoseStamped
@@ -14,58 +15,53 @@ from std_msgs.msg import Header
 
 from vamat_common import conversions
 from vamat_common.nodes import spin_node
+from vamat_common.parameters import described
 from vamat_msgs.srv import CaptureView
 from vamat_sensors import camera_conversions
 from vamat_sensors.core.camera_model import CameraPoseError
 from vamat_sensors.core.renderer import Renderer, RendererConfig, RenderError
 from vamat_sensors.core.scene_object import SceneObject
-from vamat_sensors.sensor_node import SimulatedSensorNode
-
-#: Every parameter: name -> (default, description). Defaults also live in config/camera.yaml.
-PARAMETERS: dict[str, tuple[object, str]] = {
-    "object_set": ("study63", "object set name or manifest path; must match the scene node's"),
-    "width": (256, "image width, pixels (ObjectFolder renders 256 x 256; the study crops 224)"),
-    "height": (256, "image height, pixels"),
-    "vertical_fov_deg": (45.0, "vertical field of view, degrees"),
-    "near_m": (0.01, "near clipping distance, m"),
-    "far_m": (10.0, "far clipping distance, m; nothing beyond it is seen (depth +inf)"),
-    "color_frame_id": ("camera_color_optical_frame", "frame id of colour images and CameraInfo"),
-    "depth_frame_id": ("camera_depth_optical_frame", "frame id of depth images"),
-}
+from vamat_sensors.sensor_node import SimulatedSensorConfig, SimulatedSensorNode
 
 
 @dataclass(frozen=True)
-class CameraNodeConfig:
-    """What the camera node is started with (read-only at run time)."""
+class CameraNodeConfig(SimulatedSensorConfig):
+    """What the camera node is started with (read-only): the sensors' common fields, then its own."""
 
-    object_set: str  # name or manifest path, passed to load_object_set
-    renderer: RendererConfig  # optics of every capture
-    color_frame_id: str  # frame id of colour images and CameraInfo
-    depth_frame_id: str  # frame id of depth images
+    width: int = described(256, "image width, pixels (ObjectFolder renders 256 x 256; the study crops 224)")
+    height: int = described(256, "image height, pixels")
+    vertical_fov_deg: float = described(45.0, "vertical field of view, degrees")
+    near_m: float = described(0.01, "near clipping distance, m")
+    far_m: float = described(10.0, "far clipping distance, m; nothing beyond it is seen (depth +inf)")
+    color_frame_id: str = described("camera_color_optical_frame", "frame id of colour images and CameraInfo")
+    depth_frame_id: str = described("camera_depth_optical_frame", "frame id of depth images")
 
     def __post_init__(self) -> None:
+        super().__post_init__()
+        _ = self.renderer  # RendererConfig refuses bad optics, before the checks below
         if not (self.object_set and self.color_frame_id and self.depth_frame_id):
             raise ValueError("object_set, color_frame_id and depth_frame_id must not be empty")
+
+    @functools.cached_property
+    def renderer(self) -> RendererConfig:
+        """The optics of every capture."""
+        return RendererConfig(width=self.width, height=self.height, vertical_fov_deg=self.vertical_fov_deg,
+                              near_m=self.near_m, far_m=self.far_m)
 
 
 class CameraNode(SimulatedSensorNode):
     """Serves ``camera/capture`` and publishes every capture on the standard camera topics."""
 
+    config: CameraNodeConfig
+
     def __init__(self) -> None:
-        super().__init__("camera", PARAMETERS)
-        value = self.parameter_values
-        self.config = CameraNodeConfig(
-            object_set=value["object_set"],
-            renderer=RendererConfig(width=value["width"], height=value["height"],
-                                    vertical_fov_deg=value["vertical_fov_deg"],
-                                    near_m=value["near_m"], far_m=value["far_m"]),
-            color_frame_id=value["color_frame_id"], depth_frame_id=value["depth_frame_id"])
+        super().__init__("camera", CameraNodeConfig)
         self._renderer = Renderer(self.config.renderer)
         self._color_pub = self.create_publisher(Image, "camera/color/image_raw", 10)
         self._info_pub = self.create_publisher(CameraInfo, "camera/color/camera_info", 10)
         self._depth_pub = self.create_publisher(Image, "camera/depth/image_rect_raw", 10)
         self._pose_pub = self.create_publisher(PoseStamped, "camera/pose", 10)
-        self.follow_scene(self.config.object_set)
+        self.follow_scene()
         self._service = self.serve(CaptureView, "camera/capture", self._capture)
         self.get_logger().info(
             f"camera ready: {len(self.objects)} objects of '{self.config.object_set}', "

@@ -8,6 +8,7 @@ the node keeps answering while an analysis runs.
 
 from __future__ import annotations
 
+import functools
 from concurrent.futures import Future, ThreadPoolExecutor
 from concurrent.futures import TimeoutError as FutureTimeout
 from dataclasses import dataclass
@@ -18,49 +19,39 @@ from std_msgs.msg import Header
 
 from vamat_common import conversions
 from vamat_common.nodes import spin_node
+from vamat_common.parameters import described
 from vamat_msgs.msg import AudioClip
 from vamat_msgs.srv import ImpactProbe
 from vamat_sensors.core.impact_sound import StrikeConfig, synthesize_strike
 from vamat_sensors.core.modal_analysis import ModalAnalysisError, ModalCache, ModalModel
 from vamat_sensors.core.probe_request import ProbeError, validate_probe
 from vamat_sensors.core.scene_object import SceneObject
-from vamat_sensors.sensor_node import SimulatedSensorNode
-
-#: Every parameter: name -> (default, description). Defaults also live in config/impact_audio.yaml.
-PARAMETERS: dict[str, tuple[object, str]] = {
-    "object_set": ("study63", "object set name or manifest path; must match the scene node's"),
-    "resolution": (24, "voxels along the object's longest extent for the modal analysis (ObjectFolder: 32)"),
-    "max_dofs": (12000, "coarsen bulky objects to at most this many FEM DOFs (0: never)"),
-    "n_modes": (40, "elastic modes computed per object (those in 20 Hz - 20 kHz are kept)"),
-    "duration_s": (2.0, "clip length, s (ObjectFolder 2.0 renders 2 s)"),
-    "sample_rate_hz": (44100, "microphone sample rate, Hz"),
-    "snr_db": (40.0, "clip RMS over microphone-noise RMS, dB"),
-    "min_force_n": (0.01, "smallest peak force a strike may ask for, N (a hundredth of a fingertip tap)"),
-    "max_force_n": (100.0, "largest peak force a strike may ask for, N"),
-    "surface_tolerance_m": (0.001, "how far a struck point may lie from the surface, m"),
-    "cache_dir": ("", "where modes are cached; empty: $VAMAT_CACHE_DIR/modal or ~/.cache/vamat/modal"),
-    "analysis_wait_s": (20.0, "how long a strike waits for a running modal analysis before refusing, s"),
-    "frame_id": ("microphone", "frame id of the published clips"),
-}
+from vamat_sensors.sensor_node import SimulatedSensorConfig, SimulatedSensorNode
 
 
 @dataclass(frozen=True)
-class ImpactAudioNodeConfig:
-    """What the impact-audio node is started with (read-only at run time)."""
+class ImpactAudioNodeConfig(SimulatedSensorConfig):
+    """What the impact-audio node is started with (read-only): the sensors' common fields, then its own."""
 
-    object_set: str  # name or manifest path, passed to load_object_set
-    resolution: int  # voxels along the longest extent
-    max_dofs: int  # DOF budget per object (0: none)
-    n_modes: int  # elastic modes per object
-    strike: StrikeConfig  # how clips are rendered
-    min_force_n: float  # forces in [min_force_n, max_force_n] are accepted
-    max_force_n: float  # the largest accepted peak force
-    surface_tolerance_m: float  # largest accepted distance of a struck point from the surface
-    cache_dir: Path | None  # modal cache directory, None for the default
-    analysis_wait_s: float  # bound on a strike's wait for the modes
-    frame_id: str  # frame id of the clips
+    resolution: int = described(
+        24, "voxels along the object's longest extent for the modal analysis (ObjectFolder: 32)")
+    max_dofs: int = described(12000, "coarsen bulky objects to at most this many FEM DOFs (0: never)")
+    n_modes: int = described(40, "elastic modes computed per object (those in 20 Hz - 20 kHz are kept)")
+    duration_s: float = described(2.0, "clip length, s (ObjectFolder 2.0 renders 2 s)")
+    sample_rate_hz: int = described(44100, "microphone sample rate, Hz")
+    snr_db: float = described(40.0, "clip RMS over microphone-noise RMS, dB")
+    min_force_n: float = described(
+        0.01, "smallest peak force a strike may ask for, N (a hundredth of a fingertip tap)")
+    max_force_n: float = described(100.0, "largest peak force a strike may ask for, N")
+    surface_tolerance_m: float = described(0.001, "how far a struck point may lie from the surface, m")
+    cache_dir: str = described(
+        "", "where modes are cached; empty: $VAMAT_CACHE_DIR/modal or ~/.cache/vamat/modal")
+    analysis_wait_s: float = described(
+        20.0, "how long a strike waits for a running modal analysis before refusing, s")
+    frame_id: str = described("microphone", "frame id of the published clips")
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         if not (self.object_set and self.frame_id):
             raise ValueError("object_set and frame_id must not be empty")
         if self.resolution < 2 or self.n_modes < 1 or self.max_dofs < 0:
@@ -71,27 +62,30 @@ class ImpactAudioNodeConfig:
                 "need 0 < min_force_n < max_force_n, surface_tolerance_m > 0, analysis_wait_s >= 0")
         self.strike.validate()
 
+    @functools.cached_property
+    def strike(self) -> StrikeConfig:
+        """How clips are rendered."""
+        return StrikeConfig(sample_rate_hz=self.sample_rate_hz, duration_s=self.duration_s,
+                            snr_db=self.snr_db)
+
+    @property
+    def modal_cache_dir(self) -> Path | None:
+        """The modal cache directory (``~`` expanded), None for the default."""
+        return Path(self.cache_dir).expanduser() if self.cache_dir else None
+
 
 class ImpactAudioNode(SimulatedSensorNode):
     """Serves ``impact_audio/probe`` and publishes every clip on ``impact_audio/audio``."""
 
+    config: ImpactAudioNodeConfig
+
     def __init__(self) -> None:
-        super().__init__("impact_audio", PARAMETERS)
-        value = self.parameter_values
-        self.config = ImpactAudioNodeConfig(
-            object_set=value["object_set"], resolution=value["resolution"], max_dofs=value["max_dofs"],
-            n_modes=value["n_modes"],
-            strike=StrikeConfig(sample_rate_hz=value["sample_rate_hz"], duration_s=value["duration_s"],
-                                snr_db=value["snr_db"]),
-            min_force_n=value["min_force_n"], max_force_n=value["max_force_n"],
-            surface_tolerance_m=value["surface_tolerance_m"],
-            cache_dir=Path(value["cache_dir"]).expanduser() if value["cache_dir"] else None,
-            analysis_wait_s=value["analysis_wait_s"], frame_id=value["frame_id"])
-        self._cache = ModalCache(self.config.cache_dir)
+        super().__init__("impact_audio", ImpactAudioNodeConfig)
+        self._cache = ModalCache(self.config.modal_cache_dir)
         self._analysis = ThreadPoolExecutor(max_workers=1, thread_name_prefix="modal_analysis")
         self._modes: dict[str, Future[ModalModel]] = {}  # the current object's analysis, by id
         self._audio_pub = self.create_publisher(AudioClip, "impact_audio/audio", 10)
-        self.follow_scene(self.config.object_set)
+        self.follow_scene()
         self._service = self.serve(ImpactProbe, "impact_audio/probe", self._strike)
         self.get_logger().info(
             f"impact_audio ready: {len(self.objects)} objects of '{self.config.object_set}', "

@@ -19,6 +19,7 @@ from std_msgs.msg import Header
 
 from vamat_common import conversions
 from vamat_common.nodes import declare_parameters, spin_node
+from vamat_common.parameters import config_from_parameters, described, parameter_table
 from vamat_common.qos import LATCHED, SERVICES
 from vamat_common.text import shown
 from vamat_msgs.msg import MaterialLabel, ObjectInfo
@@ -26,23 +27,16 @@ from vamat_msgs.srv import ListObjects, LoadObject
 from vamat_sensors import scene_conversions
 from vamat_sensors.core.object_library import load_object_set
 
-#: Every parameter: name -> (default, description). Defaults also live in config/scene.yaml.
-PARAMETERS: dict[str, tuple[object, str]] = {
-    "object_set": ("study63", "object set: packaged name (study63, pybullet_examples) or manifest path"),
-    "frame_id": ("object", "frame id of the object and its mesh"),
-    "initial_object": ("", "object id to load at start-up; empty to wait for scene/load_object"),
-    "use_mesh_cache": (True, "cache generated meshes under $VAMAT_CACHE_DIR or ~/.cache/vamat"),
-}
-
 
 @dataclass(frozen=True)
 class SceneNodeConfig:
     """What the scene node is started with (read-only at run time)."""
 
-    object_set: str  # name or manifest path, passed to load_object_set
-    frame_id: str  # frame of ObjectInfo and MaterialLabel headers
-    initial_object: str  # id loaded at start-up, or "" for none
-    use_mesh_cache: bool  # whether generated meshes are cached on disk
+    object_set: str = described(
+        "study63", "object set: packaged name (study63, pybullet_examples) or manifest path")
+    frame_id: str = described("object", "frame id of the object and its mesh")
+    initial_object: str = described("", "object id to load at start-up; empty to wait for scene/load_object")
+    use_mesh_cache: bool = described(True, "cache generated meshes under $VAMAT_CACHE_DIR or ~/.cache/vamat")
 
     def __post_init__(self) -> None:
         if not (self.object_set and self.frame_id):
@@ -54,7 +48,8 @@ class SceneNode(Node):
 
     def __init__(self) -> None:
         super().__init__("scene")
-        self.config = SceneNodeConfig(**declare_parameters(self, PARAMETERS))
+        values = declare_parameters(self, parameter_table(SceneNodeConfig))
+        self.config: SceneNodeConfig = config_from_parameters(SceneNodeConfig, values)
         self._objects = load_object_set(self.config.object_set, use_cache=self.config.use_mesh_cache)
         repaired = [obj for obj in self._objects.values() if obj.repairs]
         for scene_object in repaired:

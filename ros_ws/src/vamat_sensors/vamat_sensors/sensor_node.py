@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import traceback
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 from rclpy.node import Node
@@ -25,40 +26,52 @@ from rclpy.service import Service
 from vamat_common.announcements import read_announcement, wrong_object
 from vamat_common.conversions import ConversionError
 from vamat_common.nodes import INTROSPECTION, declare_parameters, release_memory
+from vamat_common.parameters import config_from_parameters, described, parameter_table
 from vamat_common.qos import LATCHED, SERVICES
 from vamat_msgs.msg import ObjectInfo
 from vamat_sensors.core.object_library import load_object_set
 from vamat_sensors.core.scene_object import SceneObject
 
-#: Parameters every simulated sensor has besides its own: name -> (default, description).
-SENSOR_PARAMETERS: dict[str, tuple[object, str]] = {
-    "service_introspection": ("metadata", "service events of the sensing service: metadata, contents or off"),
-}
+
+@dataclass(frozen=True)
+class SimulatedSensorConfig:
+    """The parameters every simulated sensor has besides its own; each sensor's config extends it.
+
+    Its fields come first, so a sensor declares them first; a subclass's ``__post_init__`` calls
+    this one's before its own checks.
+    """
+
+    service_introspection: str = described(
+        "metadata", "service events of the sensing service: metadata, contents or off")
+    object_set: str = described("study63", "object set name or manifest path; must match the scene node's")
+
+    def __post_init__(self) -> None:
+        if self.service_introspection not in INTROSPECTION:
+            raise ValueError(f"service_introspection must be one of {', '.join(INTROSPECTION)}, not "
+                             f"'{self.service_introspection}'")
 
 
 class SimulatedSensorNode(Node):
     """A node that simulates a sensor on the object the scene announces."""
 
-    def __init__(self, node_name: str, parameters: dict[str, tuple[object, str]]) -> None:
-        """Declare ``parameters`` (name -> (default, description)) and SENSOR_PARAMETERS read-only."""
+    config: SimulatedSensorConfig  # what the node is started with (read-only at run time)
+
+    def __init__(self, node_name: str, config_class: type[SimulatedSensorConfig]) -> None:
+        """Declare ``config_class``'s fields as read-only parameters and build ``self.config`` from them."""
         super().__init__(node_name)
-        self.parameter_values: dict[str, Any] = declare_parameters(self, {**SENSOR_PARAMETERS, **parameters})
-        if self.parameter_values["service_introspection"] not in INTROSPECTION:
-            raise ValueError(f"service_introspection must be one of {', '.join(INTROSPECTION)}, not "
-                             f"'{self.parameter_values['service_introspection']}'")
+        values = declare_parameters(self, parameter_table(config_class))
+        self.config = config_from_parameters(config_class, values)
         self.objects: dict[str, SceneObject] = {}
         self.current: SceneObject | None = None
-        self._object_set = ""
         self._announced = ""  # id of the last object scene/object announced
 
-    def follow_scene(self, object_set: str) -> None:
-        """Load ``object_set`` and track the object that ``scene/object`` announces.
+    def follow_scene(self) -> None:
+        """Load the configured object set and track the object that ``scene/object`` announces.
 
         The announcement is taken raw: this node has the mesh already, and converting it would
         cost milliseconds at the start of every episode.
         """
-        self._object_set = object_set
-        self.objects = load_object_set(object_set)
+        self.objects = load_object_set(self.config.object_set)
         self.create_subscription(ObjectInfo, "scene/object", self._on_object, LATCHED, raw=True)
 
     def on_new_object(self, scene_object: SceneObject) -> None:
@@ -71,7 +84,7 @@ class SimulatedSensorNode(Node):
             try:
                 if self.current is None:
                     reason = (
-                        f"object '{self._announced}' is not in object set '{self._object_set}'"
+                        f"object '{self._announced}' is not in object set '{self.config.object_set}'"
                         if self._announced
                         else "no object loaded (waiting for scene/object)"
                     )
@@ -86,7 +99,7 @@ class SimulatedSensorNode(Node):
 
         service = self.create_service(srv_type, name, callback, qos_profile=SERVICES)
         service.configure_introspection(self.get_clock(), qos_profile_system_default,
-                                        INTROSPECTION[self.parameter_values["service_introspection"]])
+                                        INTROSPECTION[self.config.service_introspection])
         return service
 
     def refuse(self, response: Any, reason: str) -> Any:
@@ -105,9 +118,8 @@ class SimulatedSensorNode(Node):
         scene_object = self.objects.get(announcement.object_id)
         if scene_object is None:
             self.current = None
-            self.get_logger().warning(
-                f"scene announced '{announcement.object_id}', which is not in object set '{self._object_set}'"
-            )
+            self.get_logger().warning(f"scene announced '{announcement.object_id}', which is not in "
+                                      f"object set '{self.config.object_set}'")
             return
         if abs(scene_object.bounding_radius_m - announcement.bounding_radius_m) > 1e-6:
             self.get_logger().warning(

@@ -7,6 +7,7 @@ are rendered.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 from sensor_msgs.msg import Image
@@ -14,71 +15,73 @@ from std_msgs.msg import Header
 
 from vamat_common import conversions
 from vamat_common.nodes import spin_node
+from vamat_common.parameters import described
 from vamat_msgs.srv import TactileProbe
 from vamat_sensors.core.gel import GelConfig
 from vamat_sensors.core.probe_request import ProbeError, validate_probe
 from vamat_sensors.core.scene_object import SceneObject
 from vamat_sensors.core.tactile import TactileConfig, TactileSensor
 from vamat_sensors.core.tactile_shading import ShadingConfig
-from vamat_sensors.sensor_node import SimulatedSensorNode
-
-#: Every parameter: name -> (default, description). Defaults also live in config/tactile.yaml.
-PARAMETERS: dict[str, tuple[object, str]] = {
-    "object_set": ("study63", "object set name or manifest path; must match the scene node's"),
-    "image_width": (120, "tactile image width, pixels (TACTO's DIGIT: 120; the DIGIT's QVGA stream: 240)"),
-    "image_height": (160, "tactile image height, pixels (TACTO's DIGIT: 160; the DIGIT's QVGA stream: 320)"),
-    "gel_width_m": (0.020, "gel extent along the image's x axis, m (TACTO's DIGIT gel: 20 x 30 mm)"),
-    "gel_height_m": (0.030, "gel extent along the image's y axis, m"),
-    "gel_stiffness_pa": (3.0e5, "Young's modulus of the elastomer, Pa"),
-    "gel_thickness_m": (0.002, "elastomer thickness, m (with the modulus: the gel's spring rate)"),
-    "min_force_n": (0.01, "smallest force a probe may ask for, N (the default gel then presses 0.1 um)"),
-    "max_force_n": (100.0, "largest force a probe may ask for, N (TACTO's range: 0-100 N)"),
-    "max_press_depth_m": (0.005, "deepest press the gel allows, m (TACTO's 5 mm); then it bottoms out"),
-    "noise_std": (7.0, "Gaussian pixel noise, levels of 255 (TACTO's DIGIT)"),
-    "surface_tolerance_m": (0.001, "how far a probed point may lie from the surface, m"),
-    "frame_id": ("digit_optical_frame", "frame id of the tactile images"),
-}
+from vamat_sensors.sensor_node import SimulatedSensorConfig, SimulatedSensorNode
 
 
 @dataclass(frozen=True)
-class TactileNodeConfig:
-    """What the tactile node is started with (read-only at run time)."""
+class TactileNodeConfig(SimulatedSensorConfig):
+    """What the tactile node is started with (read-only): the sensors' common fields, then its own."""
 
-    object_set: str  # name or manifest path, passed to load_object_set
-    sensor: TactileConfig  # gel, optics and noise of every probe
-    min_force_n: float  # forces in [min_force_n, max_force_n] are accepted
-    max_force_n: float  # the largest accepted force
-    surface_tolerance_m: float  # largest accepted distance of a probed point from the surface
-    frame_id: str  # frame id of the published images
+    image_width: int = described(
+        120, "tactile image width, pixels (TACTO's DIGIT: 120; the DIGIT's QVGA stream: 240)")
+    image_height: int = described(
+        160, "tactile image height, pixels (TACTO's DIGIT: 160; the DIGIT's QVGA stream: 320)")
+    gel_width_m: float = described(
+        0.020, "gel extent along the image's x axis, m (TACTO's DIGIT gel: 20 x 30 mm)")
+    gel_height_m: float = described(0.030, "gel extent along the image's y axis, m")
+    gel_stiffness_pa: float = described(3.0e5, "Young's modulus of the elastomer, Pa")
+    gel_thickness_m: float = described(
+        0.002, "elastomer thickness, m (with the modulus: the gel's spring rate)")
+    min_force_n: float = described(
+        0.01, "smallest force a probe may ask for, N (the default gel then presses 0.1 um)")
+    max_force_n: float = described(100.0, "largest force a probe may ask for, N (TACTO's range: 0-100 N)")
+    max_press_depth_m: float = described(
+        0.005, "deepest press the gel allows, m (TACTO's 5 mm); then it bottoms out")
+    noise_std: float = described(7.0, "Gaussian pixel noise, levels of 255 (TACTO's DIGIT)")
+    surface_tolerance_m: float = described(0.001, "how far a probed point may lie from the surface, m")
+    frame_id: str = described("digit_optical_frame", "frame id of the tactile images")
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         if not (self.object_set and self.frame_id):
             raise ValueError("object_set and frame_id must not be empty")
         if not (0 < self.min_force_n < self.max_force_n and self.surface_tolerance_m > 0):
             raise ValueError("need 0 < min_force_n < max_force_n and surface_tolerance_m > 0")
         self.sensor.validate()
 
+    @functools.cached_property
+    def gel(self) -> GelConfig:
+        """The gel: its image, extent, elastomer and deepest press."""
+        return GelConfig(width_px=self.image_width, height_px=self.image_height,
+                         width_m=self.gel_width_m, height_m=self.gel_height_m,
+                         stiffness_pa=self.gel_stiffness_pa, thickness_m=self.gel_thickness_m,
+                         max_press_depth_m=self.max_press_depth_m)
+
+    @functools.cached_property
+    def sensor(self) -> TactileConfig:
+        """Gel, optics and noise of every probe."""
+        return TactileConfig(gel=self.gel, shading=ShadingConfig(noise_std=self.noise_std))
+
 
 class TactileNode(SimulatedSensorNode):
     """Serves ``tactile/probe`` and publishes every tactile image on ``tactile/image_raw``."""
 
+    config: TactileNodeConfig
+
     def __init__(self) -> None:
-        super().__init__("tactile", PARAMETERS)
-        value = self.parameter_values
-        gel = GelConfig(width_px=value["image_width"], height_px=value["image_height"],
-                        width_m=value["gel_width_m"], height_m=value["gel_height_m"],
-                        stiffness_pa=value["gel_stiffness_pa"], thickness_m=value["gel_thickness_m"],
-                        max_press_depth_m=value["max_press_depth_m"])
-        self.config = TactileNodeConfig(
-            object_set=value["object_set"],
-            sensor=TactileConfig(gel=gel, shading=ShadingConfig(noise_std=value["noise_std"])),
-            min_force_n=value["min_force_n"], max_force_n=value["max_force_n"],
-            surface_tolerance_m=value["surface_tolerance_m"],
-            frame_id=value["frame_id"])
+        super().__init__("tactile", TactileNodeConfig)
         self._sensor = TactileSensor(self.config.sensor)
         self._image_pub = self.create_publisher(Image, "tactile/image_raw", 10)
-        self.follow_scene(self.config.object_set)
+        self.follow_scene()
         self._service = self.serve(TactileProbe, "tactile/probe", self._probe)
+        gel = self.config.gel
         self.get_logger().info(
             f"tactile ready: {len(self.objects)} objects of '{self.config.object_set}', "
             f"{gel.width_px}x{gel.height_px} px over {gel.width_m * 1e3:.0f} x {gel.height_m * 1e3:.0f} mm, "

@@ -11,7 +11,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.task import Future
 
 from vamat_cell.core.decisions import DECIDER_CHECK_S, DecisionBoard
-from vamat_cell.spinning import SpinningThread
+from vamat_common.spinning import SpinningThread
 
 
 @pytest.fixture
