@@ -25,12 +25,15 @@ VOTES = (1, 3, 5)
 
 
 def get_args_parser() -> argparse.ArgumentParser:
+    from vamat_classify import model_store
+
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--bag", type=Path, nargs="+", required=True, help="rosbag2 MCAP bag folder(s)")
     models = parser.add_mutually_exclusive_group()
     models.add_argument("--models", type=Path, default=None, metavar="RUN_DIR",
-                        help="a run folder under models/ (default: the newest complete one)")
+                        help=f"a run folder under {model_store.MODELS_DIR}/ "
+                             "(default: the newest complete one)")
     models.add_argument("--checkpoint", type=Path, nargs="+", default=None,
                         help="classifier and fusion checkpoints, instead of a run folder")
     parser.add_argument("--n-combinations", type=int, default=10,
@@ -46,8 +49,8 @@ def get_args_parser() -> argparse.ArgumentParser:
 
 def tables(results: list, strategies: list[str]) -> str:
     """Render the paper's Tables 2-6 from the evaluations."""
-    from vamat_classify.core.dataset import MODALITIES
     from vamat_classify.core.evaluation import markdown_table, percent
+    from vamat_common.vocabulary import MODALITIES
 
     def find(name: str, strategy: str, backbone: str | None = None):
         """Prefer a model trained on the evaluated strategy, then ResNet-18 (the paper's)."""

@@ -28,6 +28,8 @@ import bootstrap
 
 
 def get_args_parser() -> argparse.ArgumentParser:
+    from vamat_classify import model_store
+
     from_defaults = "(default: %(default)s)"
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -46,7 +48,7 @@ def get_args_parser() -> argparse.ArgumentParser:
         "--output", type=Path, default=None, help="prior folder (default: <models-dir>/priors/<pool>-<key>/)"
     )
     parser.add_argument(
-        "--models-dir", type=Path, default=Path("models"), help=f"models root {from_defaults}"
+        "--models-dir", type=Path, default=model_store.MODELS_DIR, help=f"models root {from_defaults}"
     )
     parser.add_argument("--modalities", default="vision,touch,audio", help="comma-separated modalities")
     parser.add_argument("--backbone", default="resnet18", help=f"torchvision backbone {from_defaults}")

@@ -16,8 +16,6 @@ metrics.json and the confusion matrices go to results/<name>/.
 from __future__ import annotations
 
 import argparse
-import hashlib
-import json
 import logging
 import sys
 from pathlib import Path
@@ -26,6 +24,8 @@ import bootstrap
 
 
 def get_args_parser() -> argparse.ArgumentParser:
+    from vamat_classify import model_store
+
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
@@ -47,13 +47,17 @@ def get_args_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--seed", type=int, default=0, help="seeds the split and every training")
     parser.add_argument(
-        "--models-dir", type=Path, default=Path("models"), help="models root (default: models/)"
+        "--models-dir",
+        type=Path,
+        default=model_store.MODELS_DIR,
+        help=f"models root (default: {model_store.MODELS_DIR}/)",
     )
     parser.add_argument("--output", type=Path, default=None, help="report folder (default: results/<name>/)")
     return parser
 
 
 def main(args: argparse.Namespace) -> int:
+    from vamat_classify import model_store
     from vamat_classify.core.dataset import DatasetError
     from vamat_classify.core.priors import PriorError
     from vamat_lab.benchmark import BenchmarkSettings, run_benchmark
@@ -69,14 +73,8 @@ def main(args: argparse.Namespace) -> int:
     )
     try:
         bags, source = pool_source(args.pool, args.bags)
-        identity = json.dumps(
-            {"bags": [b.name for b in bags], "settings": settings.as_dict()}, sort_keys=True
-        )
-        run = (
-            args.models_dir
-            / "benchmarks"
-            / f"{args.name}-{hashlib.sha256(identity.encode()).hexdigest()[:12]}"
-        )
+        identity = {"bags": [b.name for b in bags], "settings": settings.as_dict()}
+        run = model_store.benchmark_run(model_store.keyed_name(args.name, identity), args.models_dir)
         report = run_benchmark(
             args.name,
             bags,

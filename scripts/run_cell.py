@@ -35,6 +35,8 @@ EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports it
 
 
 def get_args_parser() -> argparse.ArgumentParser:
+    from vamat_classify import model_store
+
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
@@ -71,8 +73,8 @@ def get_args_parser() -> argparse.ArgumentParser:
                      help="training epochs per modality (default: 12, --quick: 3)")
     job.add_argument("--input-size", default="cpu", choices=["cpu", "224"],
                      help="classifier input: cpu (112 px, 64 mel bands) or the paper's 224")
-    job.add_argument("--models-dir", type=Path, default=Path("models"),
-                     help="where trained models are kept and looked up (default: models/)")
+    job.add_argument("--models-dir", type=Path, default=model_store.MODELS_DIR,
+                     help=f"where trained models are kept and looked up (default: {model_store.MODELS_DIR}/)")
     job.add_argument("--retrain", action="store_true", help="train new models even if matching ones exist")
     job.add_argument("--prior", default="auto",
                      help="initial weights of the networks: a prior folder (scripts/pretrain.py), auto "

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import logging
-import time
 from pathlib import Path
 
 import bootstrap
@@ -89,6 +88,7 @@ def get_args_parser() -> argparse.ArgumentParser:
 
 
 def main(args: argparse.Namespace) -> dict:
+    from vamat_classify import model_store
     from vamat_classify.training_run import TrainingOptions, train_models
 
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
@@ -110,7 +110,7 @@ def main(args: argparse.Namespace) -> dict:
         device=args.device,
         cache_dir=args.cache_dir,
     )
-    return train_models(options, args.output_dir / (args.run_name or time.strftime("%Y%m%d-%H%M%S")))
+    return train_models(options, model_store.run_folder(args.run_name, args.output_dir))
 
 
 if __name__ == "__main__":

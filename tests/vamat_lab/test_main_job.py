@@ -1,5 +1,6 @@
 """The main job's plain parts: the object split, the models' identity, the cell overrides."""
 
+import dataclasses
 import json
 import os
 from pathlib import Path
@@ -46,6 +47,15 @@ def test_models_are_keyed_by_objects_and_training_settings() -> None:
     assert key.startswith("study63-")
     assert key != JobConfig(epochs=3).models_key(["a", "b"])
     assert key != JobConfig().models_key(["a", "c"])
+
+
+def test_models_keys_are_those_existing_models_folders_have() -> None:
+    """The main job finds the models it trained before: the same stem and digest of the same settings."""
+    config = JobConfig(object_set="study63", seed=0, epochs=12, fusion_epochs=60, input_size="cpu",
+                       strategies=("attention", "random"))
+    assert config.models_key(["a", "b"]) == "study63-cf7464739953"
+    with_prior = dataclasses.replace(config, prior=Path("models/priors/pool1k-x"))
+    assert with_prior.models_key(["a", "b"]) == "study63-1b58e53cd05b"
 
 
 def test_episode_settings_are_yaml_the_launcher_accepts() -> None:

@@ -15,6 +15,7 @@ from rosbags.typesys import Stores, get_typestore
 from vamat_bag.merge import BagMergeError, merge_bags
 from vamat_bag.writer import BagWriter
 from vamat_classify.dataset_cache import read_bag
+from vamat_lab import pools
 from vamat_lab.shards import Shard, chunk_objects
 from vamat_lab.study.collection import StudyCollection, planned_bags
 
@@ -46,6 +47,13 @@ def test_chunks_keep_the_order_and_cover_every_object() -> None:
     assert chunk_objects(objects, 3) == [("o0", "o1", "o2"), ("o3", "o4", "o5"), ("o6",)]
     assert chunk_objects(objects, 0) == [tuple(objects)]
     assert chunk_objects([], 5) == []
+
+
+def test_priors_keep_their_folders_under_the_models_root(tmp_path: Path) -> None:
+    """A prior is ``<models>/priors/<pool>-<key>/``, keyed as before, so existing priors are found."""
+    folder = pools.prior_folder(Path("models"), Path("bags/pool1k-0123456789ab"), {"epochs": 2, "seed": 0})
+    assert folder == Path("models/priors/pool1k-c30f90190db6")
+    assert pools.default_prior(tmp_path) is None  # nothing pretrained under this models root
 
 
 def test_chunk_bags_do_not_depend_on_the_shard_count() -> None:

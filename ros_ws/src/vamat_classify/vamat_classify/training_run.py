@@ -31,6 +31,11 @@ from vamat_classify.model_store import (
     DEFAULT_EPOCHS,
     DEFAULT_FUSION_EPOCHS,
     DEFAULT_INPUT_SIZE,
+    FUSION,
+    checkpoint_path,
+    config_path,
+    model_folder,
+    summary_path,
 )
 
 LOGGER = logging.getLogger(__name__)
@@ -77,9 +82,9 @@ def make_split(materials: dict[str, str], options: TrainingOptions) -> ObjectSpl
 
 
 def train_models(options: TrainingOptions, run: Path) -> dict:
-    """Train every requested model into ``run``; return the run's summary."""
+    """Train every requested model into the run folder ``run`` (model_store's layout); return its summary."""
     run.mkdir(parents=True, exist_ok=True)
-    (run / "config.json").write_text(json.dumps(options.as_dict(), indent=2))
+    config_path(run).write_text(json.dumps(options.as_dict(), indent=2))
     strategy = None if options.strategy == "all" else options.strategy
     datasets = {
         m: d.select(strategy=strategy) for m, d in load_bags(list(options.bags), options.cache_dir).items()
@@ -101,9 +106,9 @@ def train_models(options: TrainingOptions, run: Path) -> dict:
     }
     classifiers = {}
     for modality in options.modalities:
-        payload = train_modality(options, datasets[modality], split, modality, strategy, run / modality)
+        payload = train_modality(options, datasets[modality], split, modality, strategy, run)
         metrics = {k: v for k, v in payload["metrics"].items() if k != "history"}
-        summary["models"][modality] = metrics | {"checkpoint": str(run / modality / "checkpoint.pt")}
+        summary["models"][modality] = metrics | {"checkpoint": str(checkpoint_path(run, modality))}
         classifiers[modality] = MaterialClassifier.from_checkpoint(payload, options.device)
     if options.fusion:
         payload = train_fusion_payload(
@@ -113,12 +118,12 @@ def train_models(options: TrainingOptions, run: Path) -> dict:
             FusionConfig(epochs=options.fusion_epochs, seed=options.seed),
             strategy,
         )
-        save_checkpoint(run / "fusion" / "checkpoint.pt", "fusion", **payload)
-        write_outputs(payload["metrics"], "feature fusion MLP", run / "fusion")
-        summary["models"]["fusion"] = {k: v for k, v in payload["metrics"].items() if k != "history"} | {
-            "checkpoint": str(run / "fusion" / "checkpoint.pt")
+        save_checkpoint(checkpoint_path(run, FUSION), "fusion", **payload)
+        write_outputs(payload["metrics"], "feature fusion MLP", model_folder(run, FUSION))
+        summary["models"][FUSION] = {k: v for k, v in payload["metrics"].items() if k != "history"} | {
+            "checkpoint": str(checkpoint_path(run, FUSION))
         }
-    (run / "summary.json").write_text(json.dumps(summary, indent=2))
+    summary_path(run).write_text(json.dumps(summary, indent=2))
     LOGGER.info("wrote %s", run)
     return summary
 
@@ -129,9 +134,9 @@ def train_modality(
     split: ObjectSplit,
     modality: str,
     strategy: str | None,
-    folder: Path,
+    run: Path,
 ) -> dict:
-    """Train one modality's classifier with its recipe, with a progress bar; save its outputs."""
+    """Train one modality's classifier with its recipe, with a progress bar; save its outputs in ``run``."""
     overrides = {
         "backbone": options.backbone,
         "epochs": options.epochs,
@@ -155,9 +160,11 @@ def train_modality(
             device=options.device,
             on_epoch=progress,
         )
-    save_checkpoint(folder / "checkpoint.pt", "classifier", **trained.payload)
+    save_checkpoint(checkpoint_path(run, modality), "classifier", **trained.payload)
     write_outputs(
-        trained.payload["metrics"], f"{modality} ({options.backbone}, {options.strategy} sampling)", folder
+        trained.payload["metrics"],
+        f"{modality} ({options.backbone}, {options.strategy} sampling)",
+        model_folder(run, modality),
     )
     LOGGER.info(
         "%s: test accuracy %s, %.1f s training",

@@ -17,8 +17,6 @@ every node's whole log is in ``runs/<run>/logs/`` (and on the terminal with ``--
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
 import logging
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,6 +30,8 @@ from vamat_classify.model_store import (
     MODELS_DIR,
     checkpoints,
     is_complete,
+    keyed_name,
+    run_folder,
 )
 from vamat_lab.adaptive_replay import check_replay
 from vamat_lab.collection import collect, episode_settings
@@ -74,8 +74,7 @@ class JobConfig:
             "calibrated": True,  # checkpoints carry their temperature and validation confusion
             **({"prior": self.prior.name} if self.prior else {}),
         }
-        digest = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:12]
-        return f"{Path(self.object_set).stem}-{digest}"
+        return keyed_name(Path(self.object_set).stem, identity)
 
 
 @dataclass(frozen=True)
@@ -105,7 +104,7 @@ def run_main_job(config: JobConfig, base: launcher.LaunchOptions) -> JobResult:
         len(held_out),
         f"the prior {config.prior}" if config.prior else "scratch (no prior: scripts/pretrain.py builds one)",
     )
-    models = config.models_dir / config.models_key(train_objects)
+    models = run_folder(config.models_key(train_objects), config.models_dir)
     if config.retrain or not is_complete(models):
         code = collect_and_train(config, base, train_objects, models)
         if code != launcher.EXIT_OK:

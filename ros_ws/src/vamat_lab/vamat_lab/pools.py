@@ -11,12 +11,11 @@ it was built for this world with the default settings.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
 import logging
 from pathlib import Path
 
 from vamat_cell import launcher
+from vamat_classify import model_store
 from vamat_lab.study.collection import StudyCollection, world_digest
 from vamat_lab.world_truth import object_materials
 
@@ -75,8 +74,8 @@ def pool_source(pool: str, bags: list[Path] | None = None) -> tuple[list[Path], 
 
 def prior_folder(models_dir: Path, bag: Path, settings: dict) -> Path:
     """Return the folder of the prior pretrained on ``bag`` with ``settings``."""
-    key = hashlib.sha256(json.dumps({"bag": bag.name, "settings": settings}, sort_keys=True).encode())
-    return Path(models_dir) / "priors" / f"{bag.name.rsplit('-', 1)[0]}-{key.hexdigest()[:12]}"
+    name = model_store.keyed_name(bag.name.rsplit("-", 1)[0], {"bag": bag.name, "settings": settings})
+    return model_store.prior_folder(name, models_dir)
 
 
 def default_prior(models_dir: Path, pool: str = DEFAULT_POOL) -> Path | None:
@@ -84,7 +83,7 @@ def default_prior(models_dir: Path, pool: str = DEFAULT_POOL) -> Path | None:
     from vamat_classify.core.priors import PRIOR_INFO
     from vamat_lab.pretraining import PretrainSettings
 
-    if not any((Path(models_dir) / "priors").glob(f"{Path(pool).stem}-*/{PRIOR_INFO}")):
+    if not any(model_store.priors_dir(models_dir).glob(f"{Path(pool).stem}-*/{PRIOR_INFO}")):
         return None  # nothing pretrained: no need to load the pool to find its key
     collection, materials = pool_collection(pool)
     folder = prior_folder(
@@ -92,5 +91,7 @@ def default_prior(models_dir: Path, pool: str = DEFAULT_POOL) -> Path | None:
     )
     if (folder / PRIOR_INFO).is_file():
         return folder
-    logger.warning("no prior in %s fits this world and the default settings", Path(models_dir) / "priors")
+    logger.warning(
+        "no prior in %s fits this world and the default settings", model_store.priors_dir(models_dir)
+    )
     return None
