@@ -50,6 +50,8 @@ PRESETS: dict[str, dict] = {
 
 
 def get_args_parser() -> argparse.ArgumentParser:
+    from vamat_classify import model_store
+
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
@@ -98,7 +100,8 @@ def get_args_parser() -> argparse.ArgumentParser:
         "--prior",
         default="auto",
         help="also train every network from this prior folder (scripts/pretrain.py), beside scratch; "
-        "auto: the default prior under models/priors/ if it was built for this world; none: scratch only",
+        f"auto: the default prior under {model_store.priors_dir()}/ if it was built for this world; "
+        "none: scratch only",
     )
     parser.add_argument(
         "--seed", type=int, default=0, help="seeds the episodes, the folds and every training"
@@ -186,7 +189,7 @@ def main(args: argparse.Namespace) -> int:
 
 
 def study_settings(args: argparse.Namespace):
-    from vamat_lab.study.run import StudySettings
+    from vamat_lab.study.settings import StudySettings
 
     return StudySettings(
         folds=args.folds,
@@ -211,9 +214,13 @@ def adaptive_config(args: argparse.Namespace):
 
 def resolve_prior(choice: str) -> str:
     """Return the prior folder the study uses ("" for none), saying which."""
+    from vamat_classify import model_store
     from vamat_lab.pools import default_prior
 
-    folder = default_prior(Path("models")) if choice == "auto" else None if choice == "none" else Path(choice)
+    if choice == "auto":
+        folder = default_prior(model_store.MODELS_DIR)
+    else:
+        folder = None if choice == "none" else Path(choice)
     logging.info("initialisation: scratch%s", f" and the prior {folder}" if folder else " only (no prior)")
     return str(folder) if folder else ""
 
@@ -230,14 +237,10 @@ def evaluate(args, settings, collection, materials, bags: list[Path], world: dic
     """Stages 2 and 3: run the folds (resumable under --work-dir) and write the report."""
     from vamat_lab.study.code_digest import module_digest
     from vamat_lab.study.collection import world_parameters
+    from vamat_lab.study.fold_store import FoldStore
     from vamat_lab.study.report import write_study_report
-    from vamat_lab.study.run import (
-        FoldStore,
-        load_study_datasets,
-        make_splits,
-        run_study_folds,
-        stable_digest,
-    )
+    from vamat_lab.study.run import load_study_datasets, make_splits, run_study_folds
+    from vamat_lab.study.settings import stable_digest
     from vamat_lab.world_truth import object_finishes
 
     started = time.perf_counter()

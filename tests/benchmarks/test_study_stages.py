@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from vamat_lab.study.report import PAPER_TABLE_3
+from vamat_lab.study.paper_numbers import PAPER_TABLE_3
 
 REPO = Path(__file__).resolve().parents[2]
 

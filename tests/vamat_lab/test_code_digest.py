@@ -29,13 +29,34 @@ def test_the_folds_code_digest_covers_what_study_run_imports_and_not_the_report(
     modules = code_digest.imported_modules("vamat_lab.study.run")
     assert {
         "vamat_lab.study.run",
+        "vamat_lab.study.fold_tasks",
+        "vamat_lab.study.fold_store",
+        "vamat_lab.study.settings",
         "vamat_classify.core.training",
         "vamat_classify.core.models",
         "vamat_classify.core.signal_baseline",
         "vamat_classify.dataset_cache",
     } <= set(modules)
     # the report is written from the folds: changing it must not train them again
-    assert not {"vamat_lab.study.report", "vamat_lab.study.results"} & set(modules)
+    report = {
+        f"vamat_lab.study.{name}"
+        for name in (
+            "report",
+            "report_numbers",
+            "report_tables",
+            "report_plots",
+            "report_prose",
+            "report_format",
+            "paper_numbers",
+            "results",
+            "adaptive",
+            "adaptive_figures",
+            "calibration_section",
+            "probing",
+            "fold_models",
+        )
+    }
+    assert not report & set(modules)
     assert code_digest.module_digest("vamat_lab.study.run") != code_digest.module_digest(
         "vamat_classify.core.training"
     )

@@ -16,12 +16,15 @@ import numpy as np
 import pytest
 from classify_synth import AUDIO_RATE_HZ, MATERIALS, synthetic_clip, synthetic_image
 
-from vamat_classify.core.dataset import MODALITIES, ModalityDataset
+from vamat_classify.core.dataset import ModalityDataset
+from vamat_common.vocabulary import MODALITIES
 from vamat_lab.pretraining import PretrainSettings, build_prior
 from vamat_lab.study import run as study_run
+from vamat_lab.study.fold_store import FoldStore, TaskKey
 from vamat_lab.study.report import SECTIONS, write_study_report
 from vamat_lab.study.results import SUMMARY_COLUMNS, group_confusion
-from vamat_lab.study.run import FoldStore, StudySettings, TaskKey, make_splits, run_study_folds, tasks
+from vamat_lab.study.run import make_splits, run_study_folds, tasks
+from vamat_lab.study.settings import StudySettings
 
 SETTINGS = StudySettings(folds=2, epochs=1, fusion_epochs=2, input_size="64")
 COUNTS = {"attention": 2, "random": 3}
@@ -156,6 +159,20 @@ def test_by_object_folds_of_the_saved_split_share_no_object(finished: tuple[Path
             _, info = store.load(key)
             assert not set(info["train"]["objects"]) & set(info["test"]["objects"])
             assert set(info["test"]["objects"]) == folds[key.fold]
+
+
+def test_a_report_written_again_from_the_same_folds_is_byte_identical(
+    finished: tuple[Path, dict], tmp_path: Path
+) -> None:
+    root, datasets = finished
+    shutil.copytree(root / "folds", tmp_path / "folds")  # every task is done: only the report is written
+    run(tmp_path, datasets)
+    first, again = root / "report", tmp_path / "report"
+    names = sorted(p.name for p in first.iterdir())
+    assert names == sorted(p.name for p in again.iterdir())
+    assert {"report.md", "summary.csv", "metrics.json", "split.json", "budget_curve.csv"} <= set(names)
+    for name in names:
+        assert (again / name).read_bytes() == (first / name).read_bytes(), name
 
 
 def test_an_interrupted_study_resumes_to_the_same_numbers(

@@ -9,8 +9,12 @@ import pytest
 
 from vamat_classify.core.adaptive import AdaptiveConfig
 from vamat_classify.core.calibration import apply_temperature
-from vamat_lab.study.adaptive import load_models, simulate, write_adaptive_sections
-from vamat_lab.study.run import MODALITIES, FoldStore, StudySettings, TaskKey
+from vamat_common.vocabulary import MODALITIES
+from vamat_lab.study.adaptive import write_adaptive_sections
+from vamat_lab.study.fold_models import load_models
+from vamat_lab.study.fold_store import FoldStore, TaskKey
+from vamat_lab.study.probing import simulate
+from vamat_lab.study.settings import StudySettings
 
 N_LABELS = 3
 SETTINGS = StudySettings(folds=3, protocols=("by_object",))
@@ -113,7 +117,7 @@ def test_the_saving_is_measured_against_attentions_fixed_budget(tmp_path: Path, 
 
 
 def test_the_fewest_probes_come_from_a_threshold_or_a_budget():
-    from vamat_lab.study.adaptive import fewest_probes
+    from vamat_lab.study.adaptive_figures import fewest_probes
 
     curve = [{"strategy": "adaptive", "probes": b, "mean": m, "mean_cost_s": 2.0 * b}
              for b, m in ((4, 0.40), (8, 0.55), (12, 0.55))]

@@ -19,13 +19,15 @@ import numpy as np
 
 from vamat_classify.checkpoint import load_checkpoint
 from vamat_classify.core.classifier import MaterialClassifier
-from vamat_classify.core.dataset import MODALITIES, ModalityDataset
+from vamat_classify.core.dataset import ModalityDataset
 from vamat_classify.core.evaluation import confusion_matrix, markdown_table, unseen
 from vamat_classify.core.experiment import embedding_set
 from vamat_classify.core.fusion import fused_probabilities, fusion_from_payload, sample_sets
 from vamat_classify.core.plots import plot_confusion_grid
 from vamat_classify.core.statistics import Interval, bootstrap_accuracy
+from vamat_classify.model_store import checkpoint_path, summary_path
 from vamat_classify.training_run import TrainingOptions, train_models
+from vamat_common.vocabulary import MODALITIES
 
 #: ObjectFolder Benchmark, material classification, ResNet, 1,000 objects split 800/100/100
 #: (7 classes; vamat has 6): reference/benchmarks.md.
@@ -97,9 +99,9 @@ def score_run(
     """Test every model of a training run on its unseen objects, per strategy; return them and the labels."""
     classifiers, payloads = {}, {}
     for modality in MODALITIES:
-        payloads[modality] = load_checkpoint(run / modality / "checkpoint.pt")
+        payloads[modality] = load_checkpoint(checkpoint_path(run, modality))
         classifiers[modality] = MaterialClassifier.from_checkpoint(payloads[modality])
-    fusion_payload = load_checkpoint(run / FUSION / "checkpoint.pt")
+    fusion_payload = load_checkpoint(checkpoint_path(run, FUSION))
     scores = []
     for strategy in settings.strategies:
         for modality in MODALITIES:
@@ -143,12 +145,95 @@ def run_benchmark(
         init_weights=settings.init_weights,
         cache_dir=cache_dir,
     )
-    summary_path = run / "summary.json"
-    summary = json.loads(summary_path.read_text()) if summary_path.is_file() else train_models(options, run)
+    summary_file = summary_path(run)
+    summary = json.loads(summary_file.read_text()) if summary_file.is_file() else train_models(options, run)
     train_s = time.perf_counter() - started
     datasets = load_bags(list(bags), cache_dir)
     scores, labels = score_run(run, datasets, settings)
     return write_report(name, output, scores, labels, summary, settings, source, train_s, datasets)
+
+
+@dataclass(frozen=True)
+class ReportFacts:
+    """What the report says besides the scores: the pool, its split, its samples, the training times."""
+
+    pool: str  # the pool's name, or its bags' names
+    split_counts: tuple[int, int, int]  # train / validation / test objects
+    samples: dict[str, int]  # per modality, both strategies
+    train_times_s: dict[str, float]  # per model that the training run timed (modalities, then fusion)
+
+
+def report_facts(summary: dict, source: dict, datasets: Mapping[str, ModalityDataset]) -> ReportFacts:
+    """Gather the training run's and the pool's facts the report states."""
+    split, models = summary["split"], summary["models"]
+    train, val, test = (len(split[k]) for k in ("train_objects", "val_objects", "test_objects"))
+    return ReportFacts(
+        pool=source.get("pool") or ", ".join(Path(b).name for b in source["bags"]),
+        split_counts=(train, val, test),
+        samples={m: len(d) for m, d in datasets.items()},
+        train_times_s={m: models[m]["train_time_s"] for m in (*MODALITIES, FUSION) if m in models},
+    )
+
+
+def accuracy_cell(score: Score) -> str:
+    """Write a score's accuracy (%) with its bootstrap interval over the test objects."""
+    a = score.accuracy
+    return f"{100 * a.mean:.1f} [{100 * a.low:.1f}, {100 * a.high:.1f}]"
+
+
+def report_lines(
+    name: str,
+    facts: ReportFacts,
+    scores: Sequence[Score],
+    summary: dict,
+    settings: BenchmarkSettings,
+    train_s: float,
+) -> list[str]:
+    """The report's Markdown: the split, the table per strategy beside ObjectFolder's, the training."""
+    rows = []
+    for strategy in settings.strategies:
+        mine = {s.model: s for s in scores if s.strategy == strategy}
+        rows.append(
+            [
+                f"{name}, {strategy} sampling (ResNet-18, {summary['initialisation']})",
+                *(accuracy_cell(mine[m]) for m in (*MODALITIES, FUSION)),
+            ]
+        )
+    rows.append(
+        [
+            "ObjectFolder Benchmark (ResNet, ImageNet-pretrained, 7 classes)",
+            *(f"{OBJECTFOLDER[m]:.1f}" for m in (*MODALITIES, FUSION)),
+        ]
+    )
+    times = ", ".join(f"{m} {seconds:.0f} s" for m, seconds in facts.train_times_s.items())
+    counts, pool = facts.split_counts, facts.pool
+    return [
+        f"# The {name} benchmark: material classification on `{pool}`",
+        f"{sum(counts)} objects of `{pool}` split by object {counts[0]} / {counts[1]} / "
+        f"{counts[2]} (train / validation / test, stratified by material, seed {settings.seed}), as the "
+        "ObjectFolder Benchmark splits its 1,000 objects. Accuracy % of one sample of an unseen object "
+        "[95 % bootstrap interval over the test objects]. Samples per modality (both strategies): "
+        f"{json.dumps(facts.samples)}.",
+        markdown_table(["", *MODALITIES, FUSION], rows),
+        f"Training: {settings.epochs} epoch(s) per network (the paper's recipes, {settings.input_size} "
+        f"input), fusion MLP {settings.fusion_epochs} epochs; {times} on this machine's CPU, "
+        f"{train_s:.0f} s in all. ObjectFolder's numbers are its paper's: other objects (real scans "
+        "rendered by neural fields), 7 materials, ImageNet-pretrained networks; the rows share the form "
+        "of the experiment, not its world.",
+        "![confusion matrices](confusion.png)",
+    ]
+
+
+def score_metrics(score: Score) -> dict:
+    """A score as ``metrics.json`` holds it."""
+    return {
+        "model": score.model,
+        "strategy": score.strategy,
+        "accuracy": asdict(score.accuracy),
+        "samples": score.samples,
+        "objects": score.objects,
+        "confusion": score.confusion.tolist(),
+    }
 
 
 def write_report(
@@ -164,47 +249,7 @@ def write_report(
 ) -> Path:
     """Write report.md, metrics.json and confusion.png."""
     output.mkdir(parents=True, exist_ok=True)
-    pool = source.get("pool") or ", ".join(Path(b).name for b in source["bags"])
-    split = summary["split"]
-    counts = [len(split[k]) for k in ("train_objects", "val_objects", "test_objects")]
-
-    def cell(score: Score) -> str:
-        a = score.accuracy
-        return f"{100 * a.mean:.1f} [{100 * a.low:.1f}, {100 * a.high:.1f}]"
-
-    rows = []
-    for strategy in settings.strategies:
-        mine = {s.model: s for s in scores if s.strategy == strategy}
-        rows.append(
-            [
-                f"{name}, {strategy} sampling (ResNet-18, {summary['initialisation']})",
-                *(cell(mine[m]) for m in (*MODALITIES, FUSION)),
-            ]
-        )
-    rows.append(
-        [
-            "ObjectFolder Benchmark (ResNet, ImageNet-pretrained, 7 classes)",
-            *(f"{OBJECTFOLDER[m]:.1f}" for m in (*MODALITIES, FUSION)),
-        ]
-    )
-    models = summary["models"]
-    times = ", ".join(f"{m} {models[m]['train_time_s']:.0f} s" for m in (*MODALITIES, FUSION) if m in models)
-    samples = {m: len(d) for m, d in datasets.items()}
-    lines = [
-        f"# The {name} benchmark: material classification on `{pool}`",
-        f"{sum(counts)} objects of `{pool}` split by object {counts[0]} / {counts[1]} / "
-        f"{counts[2]} (train / validation / test, stratified by material, seed {settings.seed}), as the "
-        "ObjectFolder Benchmark splits its 1,000 objects. Accuracy % of one sample of an unseen object "
-        "[95 % bootstrap interval over the test objects]. Samples per modality (both strategies): "
-        f"{json.dumps(samples)}.",
-        markdown_table(["", *MODALITIES, FUSION], rows),
-        f"Training: {settings.epochs} epoch(s) per network (the paper's recipes, {settings.input_size} "
-        f"input), fusion MLP {settings.fusion_epochs} epochs; {times} on this machine's CPU, "
-        f"{train_s:.0f} s in all. ObjectFolder's numbers are its paper's: other objects (real scans "
-        "rendered by neural fields), 7 materials, ImageNet-pretrained networks; the rows share the form "
-        "of the experiment, not its world.",
-        "![confusion matrices](confusion.png)",
-    ]
+    lines = report_lines(name, report_facts(summary, source, datasets), scores, summary, settings, train_s)
     (output / "report.md").write_text("\n\n".join(lines) + "\n")
     panels = [
         [(f"{s.model} ({s.strategy})", s.confusion) for s in scores if s.strategy == strategy]
@@ -214,20 +259,10 @@ def write_report(
     metrics = {
         "source": source,
         "settings": settings.as_dict(),
-        "split": split,
+        "split": summary["split"],
         "initialisation": summary["initialisation"],
         "train_time_s": train_s,
-        "scores": [
-            {
-                "model": s.model,
-                "strategy": s.strategy,
-                "accuracy": asdict(s.accuracy),
-                "samples": s.samples,
-                "objects": s.objects,
-                "confusion": s.confusion.tolist(),
-            }
-            for s in scores
-        ],
+        "scores": [score_metrics(s) for s in scores],
         "objectfolder": OBJECTFOLDER,
     }
     (output / "metrics.json").write_text(json.dumps(metrics, indent=1))

@@ -26,15 +26,9 @@ from vamat_classify.core.statistics import (
     t_interval,
 )
 from vamat_classify.core.voting import voting_accuracy
-from vamat_lab.study.run import (
-    FUSION,
-    MODALITIES,
-    FoldStore,
-    StudySettings,
-    TaskKey,
-    prior_model,
-    stable_digest,
-)
+from vamat_common.vocabulary import MODALITIES
+from vamat_lab.study.fold_store import FoldStore, TaskKey
+from vamat_lab.study.settings import FUSION, StudySettings, prior_model, stable_digest
 
 VOTES = (1, 3, 5)
 VOTING_COMBINATIONS = 10  # random combinations of n samples drawn per test sample (n > 1)
