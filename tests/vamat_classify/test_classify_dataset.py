@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from classify_synth import MATERIALS, write_synthetic_bag
 
-from vamat_bag.dataset import topic_role
+from vamat_bag.cell_topics import topic_role
 from vamat_bag.reader import BagReader
 from vamat_classify.core.dataset import (
     DatasetError,

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vamat_bag.cell_topics import check_channels, topic_role
 from vamat_bag.reader import BagReader
 from vamat_common.conversions import sample_array
 from vamat_common.vocabulary import EpisodeEventKind, Modality
@@ -38,29 +39,18 @@ class LabelledSample:
     category: str  # the object's household category ("" if the bag does not say)
 
 
-def topic_role(topic: str) -> str | None:
-    """Return "episode", "label", "object" or the modality of a topic a dataset reads, in any namespace."""
-    name = "/" + topic.strip("/")
-    if name.endswith("/cell/episode"):
-        return "episode"
-    if name.endswith("/scene/ground_truth"):
-        return "label"
-    if name.endswith("/scene/object"):
-        return "object"
-    for modality in Modality:
-        if name.endswith(f"/{modality.sample_topic}"):
-            return modality.value
-    return None
-
-
 def labelled_samples(path: Path) -> list[LabelledSample]:
-    """Return every sample of a bag whose episode names a labelled object, in recording order."""
+    """Return every sample of a bag whose episode names a labelled object, in recording order.
+
+    Raise ForeignChannelError before decoding anything when a cell topic carries another type.
+    """
     episodes: dict[str, str] = {}
     materials: dict[str, str] = {}
     categories: dict[str, str] = {}
     pending = []
     with BagReader(Path(path)) as reader:
         wanted = [topic for topic in reader.topics if topic_role(topic)]
+        check_channels(reader.channels(), wanted, exact=False)  # decoded with the bag's own schemas
         for message in reader.messages(wanted):
             msg, role = message.message, topic_role(message.topic)
             if role == "episode":

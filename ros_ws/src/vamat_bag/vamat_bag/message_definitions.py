@@ -15,6 +15,11 @@ dependencies ``MSG: pkg/X_Request`` and ``MSG: pkg/X_Response``.
 Files are found through the ament index (``AMENT_PREFIX_PATH``): ``share/<pkg>/msg/T.msg``,
 ``share/<pkg>/srv/S.srv`` and the ``.json`` type descriptions Jazzy's rosidl installs beside
 them, which hold the RIHS01 hashes.
+
+A type name in a bag is data, never a module path: ``check_recorded_type`` refuses a name that
+is not a well-formed interface name of an installed interface package, or whose recorded
+definition is not the installed one, and ``resolve_message_class`` imports only the Python module
+of an installed interface package that defines the type.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from functools import cache
 from pathlib import Path
 
 from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+from rosbags.typesys import get_types_from_msg
 
 #: The line between two definitions, exactly as rosbag2 writes it.
 SEPARATOR = "=" * 80
@@ -43,6 +49,10 @@ _PRIMITIVE_TYPES = frozenset({
 # or bound suffix; comment, constant and blank lines yield nothing or a primitive.
 _FIELD_TYPE = re.compile(r"^\s*(?:([A-Za-z0-9_]+)/)?([A-Za-z0-9_]+)")
 _NAME_PARTS = 3
+#: REP 144 package names: lower case letters, digits and single underscores, a letter first.
+PACKAGE_NAME = re.compile(r"[a-z][a-z0-9]*(?:_[a-z0-9]+)*")
+#: rosidl type names: CamelCase letters and digits, a capital first.
+TYPE_NAME = re.compile(r"[A-Z][A-Za-z0-9]*")
 
 
 class MessageDefinitionError(LookupError):
@@ -70,6 +80,10 @@ class InterfaceType:
             raise MessageDefinitionError(
                 f"{type_name!r} names a service, not one of its messages ({', '.join(SERVICE_PARTS)})"
             )
+        stem = parts[2] if parts[1] == "msg" else cls(*parts).service_name
+        if not PACKAGE_NAME.fullmatch(parts[0]) or not TYPE_NAME.fullmatch(stem):
+            raise MessageDefinitionError(f"not a well-formed ROS 2 interface name: {type_name!r} "
+                                         "(REP 144 package, CamelCase type)")
         return cls(*parts)
 
     def __str__(self) -> str:
@@ -222,7 +236,73 @@ def _read(path: Path) -> str:
         raise MessageDefinitionError(f"interface file missing: {path} ({error.strerror})") from None
 
 
+def installed_interface_file(interface: InterfaceType) -> Path:
+    """Return the ``.msg`` or ``.srv`` file that defines ``interface`` in its installed package.
+
+    Raise MessageDefinitionError when the package is not in the ament index or does not define
+    the type: then it is not an interface package of this machine, whatever Python module the
+    name might also be.
+    """
+    stem = interface.name if interface.kind == "msg" else interface.service_name
+    path = package_share(interface.package) / interface.kind / f"{stem}.{interface.kind}"
+    if not path.is_file():
+        raise MessageDefinitionError(f"{interface} is not an installed interface ({path} does not exist)")
+    return path
+
+
 def resolve_message_class(type_name: str) -> type:
-    """Import the Python class of ``pkg/msg/T`` or ``pkg/srv/S_Event`` (no rosidl_runtime_py here)."""
-    package, kind, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{package}.{kind}"), name)
+    """Return the Python class of ``pkg/msg/T`` or ``pkg/srv/S_Event`` of an installed interface package.
+
+    Nothing is imported for a name that is malformed or names no installed interface: the
+    module imported is ``<pkg>.<msg|srv>`` of a package whose share defines the type.
+    """
+    interface = InterfaceType.parse(type_name)
+    installed_interface_file(interface)
+    try:
+        return getattr(importlib.import_module(f"{interface.package}.{interface.kind}"), interface.name)
+    except (ImportError, AttributeError) as error:
+        raise MessageDefinitionError(f"{type_name}: the installed interface has no Python class ({error})") \
+            from None
+
+
+def structure(text: str, type_name: str) -> dict[str, object]:
+    """The fields and constants a definition gives ``type_name`` and every type it depends on.
+
+    Comments, layout, the order of the dependencies and whether names are qualified do not
+    count: rosbag2, rosbags and this writer spell the same type differently.
+    """
+    try:
+        return dict(get_types_from_msg(text, type_name))
+    except Exception as error:  # rosbags raises several types for a text it cannot parse
+        detail = str(error).splitlines()[0] if str(error) else type(error).__name__
+        raise MessageDefinitionError(f"{type_name}: unreadable definition ({detail})") from None
+
+
+def check_recorded_type(type_name: str, recorded_text: str, source: MessageDefinitionSource, *,
+                        exact: bool = True) -> None:
+    """Refuse a type a bag names unless it is an installed interface and the bag holds its definition.
+
+    The name must be well formed and its package an installed interface package that defines
+    it; ``exact``, the recorded definition must give every type the installed fields and
+    constants (``structure``), as a replay that republishes the bytes as the installed type
+    needs; otherwise every installed field must be there with its type (a newer version of the
+    interface that grew fields is read with its own schema). A MessageDefinitionError says what
+    is wrong. Nothing is imported.
+    """
+    interface = InterfaceType.parse(type_name)
+    installed_interface_file(interface)
+    recorded = structure(recorded_text, type_name)
+    installed = structure(source.get(type_name).text, type_name)
+    if recorded == installed or (not exact and holds_fields(recorded, installed)):
+        return
+    raise MessageDefinitionError(f"{type_name}: the bag's definition is not the installed one "
+                                 "(another version of the interface, or another type under its name)")
+
+
+def holds_fields(recorded: dict[str, object], installed: dict[str, object]) -> bool:
+    """Whether every installed type is recorded with at least the installed fields, of their types."""
+    def fields(types: dict[str, object], name: str) -> set[tuple[str, object]]:
+        _, declared = types[name]
+        return {(field, repr(kind)) for field, kind in declared}
+
+    return all(name in recorded and fields(installed, name) <= fields(recorded, name) for name in installed)

@@ -26,6 +26,7 @@ import yaml
 from mcap.exceptions import McapError
 from mcap.records import Channel
 
+from vamat_bag.cell_topics import ForeignChannelError, check_channels
 from vamat_bag.reader import BagReader, BagReadError
 
 logger = logging.getLogger(__name__)
@@ -214,6 +215,10 @@ class PlaybackReader(BagReader):
         if not found:
             raise PlaybackError(f"{self.path} holds no topic matching {list(self.selection.patterns)} "
                                 f"(it has {sorted(self.topics)})")
+        try:
+            check_channels(self.channels(), found)
+        except ForeignChannelError as error:
+            raise PlaybackError(f"{self.path}: {error}") from None
         return tuple(found[topic] for topic in sorted(found))
 
     def playback_messages(self) -> Iterator[PlaybackMessage]:

@@ -13,6 +13,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from vamat_bag.cell_topics import check_channels
 from vamat_bag.reader import BagReader
 from vamat_common.vocabulary import MODALITIES, EpisodeEventKind, Outcome
 
@@ -70,6 +71,7 @@ def ground_truth(bags: Iterable[Path]) -> dict[str, str]:
     for bag in bags:
         with BagReader(bag) as reader:
             topics = [topic for topic, type_name in reader.topics.items() if type_name == LABEL_TYPE]
+            check_channels(reader.channels(), topics, exact=False)
             for message in reader.messages(topics) if topics else ():
                 truth[message.message.object_id] = message.message.material
     return truth
@@ -87,6 +89,7 @@ def episode_results(bag_dirs: Sequence[Path], ground_truth_bags: Sequence[Path] 
         with BagReader(bag) as reader:
             wanted = {topic: type_name for topic, type_name in reader.topics.items()
                       if type_name in (EPISODE_TYPE, DECISION_TYPE)}
+            check_channels(reader.channels(), wanted, exact=False)
             for message in reader.messages(list(wanted)) if wanted else ():
                 msg = message.message
                 episode = episodes.setdefault(msg.episode_id, {"outcome": Outcome.UNFINISHED})
