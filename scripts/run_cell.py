@@ -18,9 +18,12 @@ errors; every node's output is kept in <run_dir>/<run-id>/logs/ (--verbose print
 of your own (--config, --serve, --only) prints every node line, prefixed with the node's name.
 Ctrl-C (or SIGTERM) stops every node: SIGINT, then SIGTERM, then SIGKILL after timeouts.
 Exit codes: 0 stopped or finished cleanly, 1 a node failed or the cell did not come up,
-2 bad input (nothing was started), 130 Ctrl-C while no cell ran, otherwise the exit code of the node that
-ends the run.
+2 bad input (nothing was started), 130 Ctrl-C (the main job and a replay report what was done
+first; a cell of your own --config stops with 0), otherwise the exit code of the node that ends
+the run.
 """
+
+from __future__ import annotations
 
 import argparse
 import logging
@@ -28,8 +31,12 @@ import os
 import signal
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import bootstrap
+
+if TYPE_CHECKING:
+    from vamat_lab.main_job import JobConfig
 
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports it
 
@@ -123,20 +130,27 @@ def main(args: argparse.Namespace) -> int:
             return main_job.replay(options, args.replay, models)
         if own_cell:
             return launcher.launch(options)
-        job = main_job.JobConfig(
-            object_set=args.object_set, seed=args.seed, objects_per_material=3 if args.quick else 0,
-            epochs=args.epochs or (3 if args.quick else model_store.DEFAULT_EPOCHS),
-            input_size=args.input_size,
-            models_dir=args.models_dir, retrain=args.retrain, prior=job_prior(args),
-            evaluated=(*main_job.JobConfig.strategies, *(("adaptive",) if args.adaptive else ())),
-        )
-        return main_job.run_main_job(job, options).exit_code
+        return main_job.run_main_job(job_config(args), options).exit_code
     except (launcher.CellConfigError, WorldTruthError) as error:
         print(f"run_cell.py: error: {error}", file=sys.stderr)
         return launcher.EXIT_BAD_INPUT
     except DomainUnavailableError as error:
         print(f"run_cell.py: error: {error}", file=sys.stderr)
         return launcher.EXIT_FAILED
+
+
+def job_config(args: argparse.Namespace) -> JobConfig:
+    """Return the main job that the options ask for."""
+    from vamat_classify import model_store
+    from vamat_lab.main_job import JobConfig
+
+    return JobConfig(
+        object_set=args.object_set, seed=args.seed, objects_per_material=3 if args.quick else 0,
+        epochs=args.epochs or (3 if args.quick else model_store.DEFAULT_EPOCHS),
+        input_size=args.input_size,
+        models_dir=args.models_dir, retrain=args.retrain, prior=job_prior(args),
+        evaluated=(*JobConfig.strategies, *(("adaptive",) if args.adaptive else ())),
+    )
 
 
 def job_prior(args: argparse.Namespace) -> Path | None:

@@ -8,12 +8,18 @@ must tie every sample to its vote, every episode to one decision and every adapt
 recorded step; replaying that bag with the same models must decide the same and reproduce every
 adaptive step. The robustness tests run the collection cell: a simulator SIGKILLed while
 episodes run is reported and respawned and the run still ends, and SIGINT during start-up,
-episodes or shutdown stops every node and leaves a readable bag.
+episodes or shutdown stops every node and leaves a readable bag. Ctrl-C during the main job's
+evaluation (the live models put where the quick job looks for its own) exits 130 and reports
+which episodes were decided and which not.
 """
 
 from __future__ import annotations
 
+import json
 import os
+import random
+import re
+import shutil
 import signal
 import time
 from dataclasses import dataclass
@@ -22,6 +28,7 @@ from pathlib import Path
 import foxglove_readers
 import numpy as np
 import pytest
+import run_cell as run_cell_script
 import yaml
 from cell_runs import (
     ABORT,
@@ -38,8 +45,9 @@ from rosbags.rosbag2 import Reader
 from service_msgs.msg import ServiceEventInfo
 
 from vamat_bag.reader import BagReader
+from vamat_classify.model_store import run_folder
 from vamat_lab.adaptive_replay import STEP_TYPE, messages, recorded_action, redecide
-from vamat_lab.main_job import model_settings
+from vamat_lab.main_job import model_settings, split_objects
 from vamat_lab.run_results import episode_results
 
 pytestmark = [pytest.mark.graph, pytest.mark.timeout(900)]
@@ -320,3 +328,32 @@ def test_sigint_at_any_moment_stops_the_cell_cleanly(phase: str, tmp_path: Path)
 
         with Reader(bag) as reader:
             assert sum(1 for _ in reader.messages()) == count
+
+
+def test_sigint_during_the_main_job_exits_130_and_reports_what_was_not_decided(live: LiveRun,
+                                                                                 tmp_path: Path) -> None:
+    args = ["--quick", "--verbose", "--models-dir", str(tmp_path / "models")]
+    job = run_cell_script.job_config(run_cell_script.get_args_parser().parse_args(args))
+    train_objects, held_out = split_objects(job)
+    shutil.copytree(live.models, run_folder(job.models_key(train_objects), job.models_dir))
+    planned = len(held_out) * len(job.evaluated)
+    stop_at = random.Random(35).randint(2, planned // 2)  # a moment among the first episodes, seeded
+    run = CellRun(tmp_path, args)
+    try:
+        run.wait_for_line(rf"\]: episode {stop_at}/{planned}: ", RUN_TIMEOUT_S)
+        run.interrupt()
+        code = run.finish(120.0)
+    finally:
+        run.kill()
+    output = run.output()
+    assert code == 130, output
+    assert "reusing the models" in output and not run.leftover_processes(), output
+    (decided,) = [int(n) for n in re.findall(rf"interrupted: (\d+) of {planned} episodes decided", output)]
+    assert decided < stop_at, output
+    report = next((tmp_path / "runs").glob("*/report/report.md")).read_text()
+    assert f"interrupted: {decided} of {planned} episodes decided" in report
+    table = report.split("## Decisions", 1)[1]
+    # the episode under way when the signal came is unfinished, or not started if its START was not out
+    assert planned - stop_at <= table.count("not started") <= planned - stop_at + 1, table
+    results = json.loads((next((tmp_path / "runs").glob("*/report/results.json"))).read_text())
+    assert len(results) == planned and sum(r["outcome"] == "decided" for r in results) == decided

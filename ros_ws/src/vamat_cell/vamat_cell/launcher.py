@@ -41,6 +41,7 @@ logger = logging.getLogger("vamat_cell.launcher")
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT: a job's run stopped by Ctrl-C or SIGTERM (interrupted_code)
 POLL_INTERVAL_S = 0.1
 
 
@@ -56,6 +57,7 @@ class LaunchOptions:
     settings: tuple[str, ...] = ()  # node.param=value overrides
     echo: str = "all"  # which node output lines the console shows: all, warnings (and errors), none
     watchers: tuple[Callable[[str, str], None], ...] = ()  # see every node output line: (node, line)
+    interrupted_code: int = 0  # exit code of a run stopped by SIGINT/SIGTERM (130: a job cut short)
 
 
 def default_config_path() -> Path:
@@ -85,7 +87,7 @@ def launch(options: LaunchOptions) -> int:
     with stop_on_signals(stop), claim_domain(options.domain_id) as claim:
         held = () if claim.fileno() is None else (claim.fileno(),)
         return run(plan, claim.domain_id, stop, serve=options.serve, echo=options.echo,
-                   watchers=options.watchers, held_fds=held)
+                   watchers=options.watchers, held_fds=held, interrupted_code=options.interrupted_code)
 
 
 def repair_unfinished_bags(bag_root: Path) -> None:
@@ -107,11 +109,12 @@ def run(
     echo: str = "all",
     watchers: Sequence[Callable[[str, str], None]] = (),
     held_fds: tuple[int, ...] = (),
+    interrupted_code: int = EXIT_OK,
 ) -> int:
     """Start the plan's nodes in ``domain_id``, wait until they are up, supervise until ``stop``.
 
     ``held_fds`` (the domain's lock) stay open in every node, so the domain stays claimed while
-    any of them lives.
+    any of them lives. A run that ``stop`` ended exits with ``interrupted_code``.
     """
     logs = plan.run_path / "logs"
     logs.mkdir(parents=True)
@@ -138,6 +141,8 @@ def run(
             what = "serving until Ctrl-C (no episodes)" if serve else "running until its work ends or Ctrl-C"
             logger.info("cell up: %d nodes in ROS domain %d, %s", len(plan.nodes), domain_id, what)
             code = supervise(supervisor, stop)
+        if code == EXIT_OK and stop.is_set():  # stopped while starting or running
+            code = interrupted_code
     except NodeStartError as error:
         logger.error("%s", error)
         code = EXIT_FAILED
@@ -269,5 +274,5 @@ def stop_on_signals(stop: threading.Event) -> Iterator[None]:
             signal.signal(sig, handler)
 
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_FAILED", "EXIT_OK", "CellConfigError", "LaunchOptions",
+__all__ = ["EXIT_BAD_INPUT", "EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_OK", "CellConfigError", "LaunchOptions",
            "default_config_path", "launch", "prepare", "run"]

@@ -110,6 +110,7 @@ class Outcome(Word):
     ENDED = "ended"  # ended while collecting (no classifiers)
     ABORTED = "aborted"  # a service kept failing, or no decision could come
     UNFINISHED = "unfinished"  # started, never ended (the run was stopped)
+    NOT_STARTED = "not started"  # planned, never started (the run was stopped first)
 
 
 class StopReason(Word):

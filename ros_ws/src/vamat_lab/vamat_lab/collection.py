@@ -46,6 +46,8 @@ def collect(
     )
     plan = launcher.prepare(options)
     code = launcher.launch(dataclasses.replace(options, run_id=plan.run_id))
-    if code != launcher.EXIT_OK:
+    if code == launcher.EXIT_INTERRUPTED:
+        logger.warning("interrupted: the collection run was stopped; logs: %s", plan.run_path / "logs")
+    elif code != launcher.EXIT_OK:
         logger.error("the collection run failed (exit %d); logs: %s", code, plan.run_path / "logs")
     return code, plan.bag_path

@@ -63,10 +63,12 @@ class EpisodeProgress:
             postfix["aborted"] = str(self.aborted)
         self._bar.set_postfix(postfix, refresh=True)
 
-    def close(self) -> None:
-        """Complete and close the bar (once the run is over)."""
+    def close(self, finished: bool = True) -> None:
+        """Close the bar once the run is over: complete when it ``finished``, else as far as it got."""
         with self._lock:
             if self._bar is not None:
-                self._bar.n = self._bar.total
+                if finished:
+                    self._bar.n = self._bar.total
+                self._bar.refresh()
                 self._bar.close()
                 self._bar = None

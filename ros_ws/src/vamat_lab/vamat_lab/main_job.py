@@ -36,7 +36,13 @@ from vamat_classify.model_store import (
 from vamat_lab.adaptive_replay import check_replay
 from vamat_lab.collection import collect, episode_settings
 from vamat_lab.episode_progress import EpisodeProgress
-from vamat_lab.run_results import EpisodeResult, episode_results, format_table
+from vamat_lab.run_results import (
+    EpisodeResult,
+    episode_results,
+    format_table,
+    interruption_line,
+    with_unstarted,
+)
 from vamat_lab.world_truth import object_materials
 
 logger = logging.getLogger("vamat_lab.main_job")
@@ -96,7 +102,11 @@ def split_objects(config: JobConfig) -> tuple[list[str], list[str]]:
 
 
 def run_main_job(config: JobConfig, base: launcher.LaunchOptions) -> JobResult:
-    """Collect and train when needed, then evaluate on held-out objects; return what happened."""
+    """Collect and train when needed, then evaluate on held-out objects; return what happened.
+
+    A stop (Ctrl-C, SIGTERM) ends the job with exit code 130, after what was done is reported.
+    """
+    base = dataclasses.replace(base, interrupted_code=launcher.EXIT_INTERRUPTED)
     train_objects, held_out = split_objects(config)
     logger.info(
         "%d training objects, %d held-out objects; networks start from %s",
@@ -130,11 +140,12 @@ def collect_and_train(
 
     logger.info("stage 1/3: collecting training episodes on %d objects", len(train_objects))
     options, progress = with_progress(base, "collecting")
+    code = launcher.EXIT_FAILED
     try:
         code, bag = collect(options, job_episode_settings(config, train_objects),
                             f"{base.run_id}-collect" if base.run_id else None)
     finally:
-        progress.close()
+        progress.close(finished=code == launcher.EXIT_OK)
     if code != launcher.EXIT_OK:
         return code
     logger.info("stage 2/3: training the classifiers and the fusion MLP into %s", models)
@@ -163,17 +174,24 @@ def evaluate(config: JobConfig, base: launcher.LaunchOptions, held_out: list[str
     plan = launcher.prepare(options)
     logger.info("stage 3/3: evaluating on %d held-out objects into %s", len(held_out), plan.bag_path)
     options, progress = with_progress(options, "evaluating")
+    code = launcher.EXIT_FAILED
     try:
         code = launcher.launch(dataclasses.replace(options, run_id=plan.run_id))
     finally:
-        progress.close()
+        progress.close(finished=code == launcher.EXIT_OK)
     if not plan.bag_path.exists():
         return JobResult(code or launcher.EXIT_FAILED, [], None, None)
     results = episode_results([plan.bag_path])
-    report = write_report(plan.bag_path, results, plan.run_path / "report", models)
+    note = ""
+    if code == launcher.EXIT_INTERRUPTED:
+        results = with_unstarted(results, [(o, s) for o in held_out for s in config.evaluated])
+        note = interruption_line(results)
+    report = write_report(plan.bag_path, results, plan.run_path / "report", models, note)
     start = f"the prior {config.prior.name}" if config.prior else "scratch"
     print(f"\n{format_table(results)}\n\nbag: {plan.bag_path}\nreport: {report}")
     print(f"models: {models} (networks from {start})")
+    if note:
+        print(note)
     return JobResult(code, results, plan.bag_path, report)
 
 
@@ -204,13 +222,15 @@ def replay(options: launcher.LaunchOptions, replayed_bag: Path, models: Path | N
         raise launcher.CellConfigError(f"--replay {replayed_bag}: {error}") from None
     logger.info("replaying %d messages of %s", count, replayed_bag)
     settings = (f"bag_player.bag={replayed_bag.absolute()}", *(model_settings(models) if models else ()))
-    options = dataclasses.replace(options, settings=(*settings, *options.settings))
+    options = dataclasses.replace(options, settings=(*settings, *options.settings),
+                                  interrupted_code=launcher.EXIT_INTERRUPTED)
     plan = launcher.prepare(options)  # fixes the run id, so that the replay's own bag is known
     options, progress = with_progress(options, "replaying")
+    code = launcher.EXIT_FAILED
     try:
         code = launcher.launch(dataclasses.replace(options, run_id=plan.run_id))
     finally:
-        progress.close()
+        progress.close(finished=code == launcher.EXIT_OK)
     try:
         results = episode_results([plan.bag_path], ground_truth_bags=[replayed_bag])
     except BagReadError as error:

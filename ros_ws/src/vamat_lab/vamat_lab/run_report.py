@@ -30,11 +30,15 @@ IMAGE_TYPE = "sensor_msgs/msg/Image"
 
 
 def write_report(
-    bag: Path, results: Sequence[EpisodeResult], out_dir: Path, models: Path | None = None
+    bag: Path, results: Sequence[EpisodeResult], out_dir: Path, models: Path | None = None, note: str = ""
 ) -> Path:
-    """Write ``out_dir/report.md`` with its figures; return the Markdown file's path."""
+    """Write ``out_dir/report.md`` with its figures; return the Markdown file's path.
+
+    ``note`` heads the report (a run that was interrupted says so there).
+    """
     out_dir.mkdir(parents=True, exist_ok=True)
-    lines = [f"# vamat cell run `{bag.name}`", "", f"Bag: `{bag}`", ""]
+    lines = [f"# vamat cell run `{bag.name}`", "", *([f"**{note}**", ""] if note else [])]
+    lines += [f"Bag: `{bag}`", ""]
     if models is not None:
         lines += [f"Models: `{models}`", ""]
     lines += [

@@ -121,6 +121,23 @@ def episode_results(bag_dirs: Sequence[Path], ground_truth_bags: Sequence[Path] 
     return results
 
 
+def with_unstarted(results: Sequence[EpisodeResult],
+                   planned: Sequence[tuple[str, str]]) -> list[EpisodeResult]:
+    """``results``, then one ``not started`` result for each planned (object, strategy) episode
+    that the run did not start (it was stopped first), in the plan's order."""
+    started = {result.episode_id for result in results}
+    unstarted = [EpisodeResult(f"{object_id}:{strategy}", object_id, strategy, None, None,
+                               outcome=Outcome.NOT_STARTED)
+                 for object_id, strategy in planned if f"{object_id}:{strategy}" not in started]
+    return [*results, *unstarted]
+
+
+def interruption_line(results: Sequence[EpisodeResult]) -> str:
+    """``interrupted: N of M episodes decided``, M the episodes of the run's plan."""
+    decided = sum(1 for result in results if result.outcome == Outcome.DECIDED)
+    return f"interrupted: {decided} of {len(results)} episodes decided"
+
+
 def accuracy_by_strategy(results: Iterable[EpisodeResult],
                          modality: str | None = None) -> dict[str, Accuracy]:
     """Return the accuracy of the fusion (or of one modality) per strategy, strategies sorted."""
