@@ -94,6 +94,17 @@ def test_a_respawning_node_restarts_until_its_limit(supervisor: ProcessSuperviso
     assert (tmp_path / "logs" / "crasher.log").read_text().count("--- start") == 3
 
 
+def test_a_respawned_node_is_coming_back_until_it_is_marked_up_again(supervisor: ProcessSupervisor) -> None:
+    supervisor.start(shell_node("steady", "sleep 30"))
+    supervisor.start(shell_node("flaky", "sleep 0.2; exit 3", respawn=True, max_respawns=1))
+    supervisor.mark_up(["steady", "flaky"])
+    assert supervisor.coming_back() == []
+    (crash,) = wait_for_exits(supervisor, 1)
+    assert crash.action is ExitAction.RESPAWN and supervisor.coming_back() == ["flaky"]
+    supervisor.mark_up(supervisor.coming_back())  # what the launcher does once its services are back
+    assert supervisor.coming_back() == []
+
+
 @pytest.mark.parametrize("code", [0, 5])
 def test_a_node_that_ends_the_cell_reports_its_code(supervisor: ProcessSupervisor, code: int) -> None:
     supervisor.start(shell_node("orchestrator", f"exit {code}", exit_stops_cell=True))

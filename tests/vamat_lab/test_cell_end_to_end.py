@@ -226,6 +226,8 @@ def test_a_killed_simulator_is_reported_and_respawned_and_the_run_goes_on(tmp_pa
     assert code == 0, output
     assert "node 'tactile' exited unexpectedly with signal SIGKILL: respawning it" in output
     assert "respawning tactile (restart 1" in output
+    stopping = next(line for line in output.splitlines() if "[launcher] stopping " in line)
+    assert "not up yet" not in stopping, stopping  # the respawned tactile node was up again
     assert len(run.pids()["tactile"]) == 2 and run.pids()["tactile"][0] == victim, run.pids()
     assert not run.leftover_processes()
 

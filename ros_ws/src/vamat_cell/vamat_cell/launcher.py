@@ -140,7 +140,7 @@ def run(
         if code is None:
             what = "serving until Ctrl-C (no episodes)" if serve else "running until its work ends or Ctrl-C"
             logger.info("cell up: %d nodes in ROS domain %d, %s", len(plan.nodes), domain_id, what)
-            code = supervise(supervisor, stop)
+            code = supervise(plan, supervisor, domain_id, stop)
         if code == EXIT_OK and stop.is_set():  # stopped while starting or running
             code = interrupted_code
     except NodeStartError as error:
@@ -154,16 +154,32 @@ def run(
     return code if code is not None else EXIT_FAILED
 
 
-def supervise(supervisor: ProcessSupervisor, stop: threading.Event) -> int:
-    """Watch the nodes until ``stop`` is set (exit 0) or an exit ends the cell."""
-    while not stop.is_set():
-        for node_exit in supervisor.poll():
-            code = handle_exit(node_exit)
-            if code is not None:
-                return code
-        stop.wait(POLL_INTERVAL_S)
+def supervise(plan: CellPlan, supervisor: ProcessSupervisor, domain_id: int, stop: threading.Event) -> int:
+    """Watch the nodes until ``stop`` is set (exit 0) or an exit ends the cell.
+
+    A respawned node is up again once the services and topics it must serve are back in the
+    graph (a probe of the graph is open only while one is coming back), so that the stop line
+    tells which nodes were up.
+    """
+    awaited = {node.name: awaited_names(node) for node in plan.nodes}
+    with contextlib.ExitStack() as probes:
+        probe: GraphProbe | None = None
+        while not stop.is_set():
+            for node_exit in supervisor.poll():
+                code = handle_exit(node_exit)
+                if code is not None:
+                    return code
+            if coming_back := supervisor.coming_back():
+                probe = probe or probes.enter_context(graph_probe(domain_id))
+                supervisor.mark_up(name for name in coming_back if all(map(probe.has, awaited[name])))
+            stop.wait(POLL_INTERVAL_S)
     logger.info("stop requested")
     return EXIT_OK
+
+
+def awaited_names(node: NodeLaunch) -> list[str]:
+    """What a node must serve to be up: ``"service /name"`` and ``"topic /name"`` (GraphProbe.has)."""
+    return [*(f"service {name}" for name in node.services), *(f"topic {name}" for name in node.topics)]
 
 
 def handle_exit(node_exit: NodeExit) -> int | None:
@@ -194,8 +210,7 @@ def wait_until_up(plan: CellPlan, nodes: list[NodeLaunch], supervisor: ProcessSu
                   stop: threading.Event) -> int | None:
     """Wait for the services and topics of ``nodes``; return None when up, else the cell's exit code."""
     owners = {node.name: f"node '{node.name}'" + (" (external)" if node.external else "") for node in nodes}
-    awaited = [(f"service {name}", owners[node.name]) for node in nodes for name in node.services]
-    awaited += [(f"topic {name}", owners[node.name]) for node in nodes for name in node.topics]
+    awaited = [(what, owners[node.name]) for node in nodes for what in awaited_names(node)]
     if not awaited:
         return None
     exited: list[str] = []

@@ -262,6 +262,10 @@ class ProcessSupervisor:
         """Record that these nodes came up (their services and topics exist): they stop on SIGINT."""
         self._up.update(name for name in names if name in self._running)
 
+    def coming_back(self) -> list[str]:
+        """The respawned nodes running again that are not up yet (once the cell was up, only they)."""
+        return sorted(name for name in self._running if name not in self._up)
+
     def pids(self) -> dict[str, int]:
         """Return the current pid of every started node."""
         return {name: node.pid for name, node in self._nodes.items()}
