@@ -292,6 +292,21 @@ def test_an_unclosed_bag_reads_up_to_the_last_flush(tmp_path: Path, caplog: pyte
     assert "ends in an incomplete record (EndOfFile)" in caplog.text  # why, also where mcap says nothing
 
 
+def test_a_damaged_file_is_warned_about_once_however_often_it_is_read(
+        tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
+    writer = BagWriter(tmp_path / "cut", BagWriterConfig(chunk_size=1 << 20, flush_interval_s=3600))
+    channel = writer.add_topic("/chatter", "std_msgs/msg/String")
+    data = bytes(STORE.serialize_cdr(STORE.types["std_msgs/msg/String"]("kept"), "std_msgs/msg/String"))
+    writer.write(channel, data, 1)
+    writer.flush()
+    writer.write(channel, data, 2)  # never flushed: the file ends in an incomplete record
+    for _ in range(3):  # a replay's check, its player and its report each read the bag
+        with BagReader(tmp_path / "cut") as reader:
+            assert list(reader.topics) == ["/chatter"] and len(list(reader.messages())) == 1
+    assert caplog.text.count("was not closed") == 1, caplog.text
+    assert caplog.text.count("ends in an incomplete record") == 1, caplog.text
+
+
 def test_writing_flushes_once_the_flush_interval_has_passed(tmp_path: Path) -> None:
     now = [0.0]
     writer = BagWriter(tmp_path / "run", BagWriterConfig(flush_interval_s=1.0), clock=lambda: now[0])

@@ -99,6 +99,22 @@ def described(error: BaseException) -> str:
     return str(error) or type(error).__name__
 
 
+#: The damage already reported: (file, its size and modification time, the warning).
+_WARNED: set[tuple[Path, int, int, str]] = set()
+
+
+def warn_once(path: Path, message: str, *details: object) -> None:
+    """Warn about a damaged file once per process, not at every pass of every reader over it.
+
+    A file that changes (a recorder writes on, a repair finishes it) is warned about again.
+    """
+    stat = path.stat()
+    key = (path.resolve(), stat.st_size, stat.st_mtime_ns, message)
+    if key not in _WARNED:
+        _WARNED.add(key)
+        logger.warning(message, path, *details)
+
+
 class McapFile:
     """One MCAP file of a bag, open: its summary when it was closed, else None."""
 
@@ -111,8 +127,8 @@ class McapFile:
             try:
                 self.summary = self.reader.get_summary()
             except (McapError, ValueError, EOFError) as error:
-                logger.warning("%s was not closed (%s); reading up to its last complete chunk",
-                               path, described(error))
+                warn_once(path, "%s was not closed (%s); reading up to its last complete chunk",
+                          described(error))
                 self.summary = None
         except BaseException:
             self.stream.close()
@@ -138,7 +154,7 @@ class McapFile:
         try:
             yield from NonSeekingReader(self.stream).iter_messages(topics=topics, log_time_order=False)
         except (McapError, EOFError) as error:
-            logger.warning("%s ends in an incomplete record (%s)", self.path, described(error))
+            warn_once(self.path, "%s ends in an incomplete record (%s)", described(error))
 
 
 class BagReader:
