@@ -104,6 +104,36 @@ def test_a_respawned_recorder_goes_on_in_the_next_file_of_the_same_bag(tmp_path:
     assert info["message_count"] == 16
 
 
+def test_a_split_bag_counts_the_same_in_its_metadata_mcap_and_rosbags(tmp_path: Path) -> None:
+    """The respawned recorder sees /rosout offered by other publishers than the first one did."""
+    bag = tmp_path / "split"
+    one = QosProfile(history="keep_last", depth=1000, reliability="reliable", durability="transient_local")
+    two = QosProfile(history="keep_last", depth=10, reliability="best_effort", durability="volatile")
+    log = STORE.types[STRING]("a log line")
+    for number, (offers, count) in enumerate((([one], 7), ([one, two], 5))):
+        writer = BagWriter(bag, resume=number > 0)
+        rosout, chatter = writer.add_topic("/rosout", STRING, offers), writer.add_topic("/chatter", STRING)
+        for index in range(count):
+            writer.write(rosout, bytes(STORE.serialize_cdr(log, STRING)), 1000 * number + 2 * index)
+            writer.write(chatter, bytes(STORE.serialize_cdr(log, STRING)), 1000 * number + 2 * index + 1)
+        if number == 0:
+            writer.flush()
+            writer._stream.close()  # noqa: SLF001 (the first recorder dies without closing its file)
+        else:
+            writer.close()
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    by_metadata = {}
+    for entry in info["topics_with_message_count"]:
+        name = entry["topic_metadata"]["name"]
+        by_metadata[name] = by_metadata.get(name, 0) + entry["message_count"]
+    with Reader(bag) as reader:
+        by_rosbags = {name: topic.msgcount for name, topic in reader.topics.items()}
+        read_by_rosbags = sum(1 for _ in reader.messages())
+    assert by_metadata == by_rosbags == {"/rosout": 12, "/chatter": 12}
+    assert info["message_count"] == read_by_rosbags == len(texts_by_mcap(bag)) == 24
+    assert [entry["message_count"] for entry in info["files"]] == [14, 10]
+
+
 def test_a_finished_bag_is_never_continued_and_a_recorded_file_never_repaired(tmp_path: Path) -> None:
     with BagWriter(tmp_path / "done") as writer:
         writer.add_topic("/chatter", STRING)

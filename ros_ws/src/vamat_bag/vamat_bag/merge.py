@@ -3,8 +3,8 @@
 A sharded collection records one bag per chunk of objects. Their union is written the way
 rosbag2 writes a split bag: one folder holding every MCAP file (hard links where the file
 system allows, copies otherwise) and one ``metadata.yaml`` that lists them, with the topics'
-counts summed. rosbags' ``Reader`` and ``ros2 bag info`` read it as one bag; the sources stay
-as they are.
+counts summed (a topic offered with other QoS in another file is listed once per QoS).
+rosbags' ``Reader`` and ``ros2 bag info`` read it as one bag; the sources stay as they are.
 """
 
 from __future__ import annotations
@@ -36,14 +36,18 @@ def merged_metadata(infos: Sequence[dict], file_names: Sequence[Sequence[str]]) 
     first = infos[0]
     if len({info["storage_identifier"] for info in infos}) != 1:
         raise BagMergeError("the bags use different storage formats")
-    topics: dict[str, dict] = {}
+    topics: dict[tuple[str, str], dict] = {}
+    types: dict[str, str] = {}
     for info in infos:
         for entry in info["topics_with_message_count"]:
             metadata = entry["topic_metadata"]
-            known = topics.setdefault(metadata["name"], {"topic_metadata": metadata, "message_count": 0})
-            if known["topic_metadata"]["type"] != metadata["type"]:
-                types = f"{known['topic_metadata']['type']} and {metadata['type']}"
-                raise BagMergeError(f"topic {metadata['name']} has type {types}")
+            if types.setdefault(metadata["name"], metadata["type"]) != metadata["type"]:
+                raise BagMergeError(f"topic {metadata['name']} has type {types[metadata['name']]} "
+                                    f"and {metadata['type']}")
+            # One entry per way the topic was offered: a reader (rosbags) matches each file's
+            # channel to the entry of its topic, type and offered QoS, and drops unmatched messages.
+            key = (metadata["name"], repr(metadata.get("offered_qos_profiles", [])))
+            known = topics.setdefault(key, {"topic_metadata": metadata, "message_count": 0})
             known["message_count"] += entry["message_count"]
     files = [
         {**entry, "path": name}
