@@ -36,6 +36,12 @@ REQUIREMENTS = ROOT / "requirements"
 MIN_PYTHON = (3, 10)
 #: Set in the re-executed process to the digest of the environment it runs in.
 READY_VARIABLE = "VAMAT_ENV_READY"
+#: The thread count of torch's and OpenBLAS's pools in every vamat process: a reduction is split by
+#: the thread count, so another count gives other last bits (a 16-core machine, a 2-core one).
+THREADS = "2"
+#: Kernels pinned where the CPU has AVX2 and FMA: OpenBLAS and oneDNN otherwise choose theirs per
+#: CPU (AVX-512 on some, AVX2 on others), and the fits differ in their last bits from machine to machine.
+AVX2_KERNELS = {"OPENBLAS_CORETYPE": "Haswell", "ONEDNN_MAX_CPU_ISA": "AVX2", "ATEN_CPU_CAPABILITY": "avx2"}
 #: The ROS wheels export CMake files with the include paths of the machine that built them.
 WHEEL_BUILD_PATHS = (
     "/opt/python/cp311-cp311/include/python3.11",
@@ -226,14 +232,32 @@ def run_environment(digest: str) -> dict[str, str]:
     """Return the environment of a process that uses the built workspace.
 
     It is what ``source ros_ws/install/setup.sh`` gives, so that colcon's own hooks (develop
-    paths of ``--symlink-install``, library paths) stay the single source of truth.
+    paths of ``--symlink-install``, library paths) stay the single source of truth, with the
+    numerics that make the same seed give the same bits on other machines (``numerics``).
     """
     script = f'. "{INSTALL / "setup.sh"}" && env -0'
     output = subprocess.run(["sh", "-c", script], check=True, capture_output=True,
                             env=build_environment()).stdout
     env = dict(item.split("=", 1) for item in output.decode().split("\0") if "=" in item)
+    for name, value in numerics(cpu_flags()).items():
+        env.setdefault(name, value)  # what the caller sets wins: more threads, faster kernels
     env[READY_VARIABLE] = digest
     return env
+
+
+def numerics(flags: set[str]) -> dict[str, str]:
+    """The thread count and, on a CPU with AVX2 and FMA, the kernels every vamat process uses."""
+    return {"OMP_NUM_THREADS": THREADS, **(AVX2_KERNELS if {"avx2", "fma"} <= flags else {})}
+
+
+def cpu_flags() -> set[str]:
+    """The x86 CPU's feature flags (``/proc/cpuinfo``); none where there is no such file or line."""
+    try:
+        text = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return set()
+    line = next((line for line in text.splitlines() if line.startswith("flags")), "")
+    return set(line.partition(":")[2].split())
 
 
 def python_dir() -> str:

@@ -52,3 +52,26 @@ def test_env_script_reports_a_missing_command() -> None:
     result = subprocess.run(command, capture_output=True, text=True, check=False)
     assert result.returncode == 127
     assert "command not found" in result.stderr
+
+
+def test_numerics_pin_threads_everywhere_and_avx2_kernels_where_the_cpu_has_them() -> None:
+    assert bootstrap.numerics(set()) == {"OMP_NUM_THREADS": "2"}  # another architecture, an old CPU
+    pinned = bootstrap.numerics({"sse4_2", "avx", "avx2", "fma", "avx512f"})
+    assert pinned["OPENBLAS_CORETYPE"] == "Haswell" and pinned["ONEDNN_MAX_CPU_ISA"] == "AVX2"
+    assert pinned["ATEN_CPU_CAPABILITY"] == "avx2" and pinned["OMP_NUM_THREADS"] == "2"
+
+
+def test_a_process_in_the_environment_runs_with_the_numerics_unless_the_caller_set_them() -> None:
+    env = {key: value for key, value in os.environ.items()
+           if key not in (bootstrap.READY_VARIABLE, "PYTHONPATH", "_ROS_WHEELS_BOOTSTRAP_COMPLETE",
+                          "OMP_NUM_THREADS", "ONEDNN_MAX_CPU_ISA")}
+    command = [sys.executable, str(REPO / "scripts" / "env.py"), "--", "python", "-c",
+               "import os, torch; print(os.environ['OMP_NUM_THREADS'], torch.get_num_threads(), "
+               "os.environ.get('ONEDNN_MAX_CPU_ISA', '-'))"]
+    result = subprocess.run(command, capture_output=True, text=True, env=env, check=False)
+    assert result.returncode == 0, result.stderr
+    expected = bootstrap.numerics(bootstrap.cpu_flags()).get("ONEDNN_MAX_CPU_ISA", "-")
+    assert result.stdout.split() == ["2", "2", expected]
+    result = subprocess.run(command, capture_output=True, text=True, env={**env, "OMP_NUM_THREADS": "1"},
+                            check=False)
+    assert result.stdout.split()[:2] == ["1", "1"], result.stderr

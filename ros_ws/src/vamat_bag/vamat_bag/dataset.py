@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import logging
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -73,6 +74,36 @@ def labelled_samples(path: Path) -> list[LabelledSample]:
     if skipped:
         LOGGER.warning("%s: %d samples without a labelled episode were skipped", path, skipped)
     return samples
+
+
+#: What a sample's digest covers: (modality, strategy, episode id, index, the sensed array).
+SampleRecord = tuple[str, str, str, int, np.ndarray]
+
+
+def sample_digests(records: Iterable[SampleRecord]) -> dict[str, dict[str, dict[str, object]]]:
+    """Return modality -> strategy -> {"samples": n, "sha256": hex} over what was sensed.
+
+    Each sample counts by its episode, index, dtype, shape and bytes, in (episode, index) order,
+    so two machines (or two runs) that sensed the same compare equal whatever order the bag holds.
+    """
+    grouped: dict[tuple[str, str], list[SampleRecord]] = {}
+    for record in records:
+        grouped.setdefault((str(record[0]), str(record[1])), []).append(record)
+    digests: dict[str, dict[str, dict[str, object]]] = {}
+    for (modality, strategy), group in sorted(grouped.items()):
+        digest = hashlib.sha256()
+        for _, _, episode_id, index, array in sorted(group, key=lambda record: (record[2], record[3])):
+            array = np.ascontiguousarray(array)
+            digest.update(f"{episode_id}/{index}/{array.dtype.str}/{array.shape}".encode())
+            digest.update(array.tobytes())
+        digests.setdefault(modality, {})[strategy] = {"samples": len(group), "sha256": digest.hexdigest()}
+    return digests
+
+
+def bag_sample_digests(path: Path) -> dict[str, dict[str, dict[str, object]]]:
+    """``sample_digests`` of every labelled sample of a bag."""
+    samples = labelled_samples(path)
+    return sample_digests((s.modality, s.strategy, s.episode_id, s.index, s.array) for s in samples)
 
 
 def bag_digest(path: Path) -> str:

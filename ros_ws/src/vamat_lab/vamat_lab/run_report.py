@@ -19,6 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from vamat_bag.dataset import bag_sample_digests  # noqa: E402
 from vamat_bag.reader import BagReader  # noqa: E402
 from vamat_common.vocabulary import MODALITIES  # noqa: E402
 from vamat_lab.run_results import EPISODE_TYPE, EpisodeResult, accuracy_by_strategy, format_table  # noqa: E402
@@ -59,6 +60,8 @@ def write_report(
     report = out_dir / "report.md"
     report.write_text("\n".join(lines) + "\n")
     (out_dir / "results.json").write_text(json.dumps([vars(r) for r in results], indent=2, default=str))
+    # what the run sensed, per modality and strategy: two machines compare these
+    (out_dir / "metrics.json").write_text(json.dumps({"sample_digests": bag_sample_digests(bag)}, indent=1))
     return report
 
 

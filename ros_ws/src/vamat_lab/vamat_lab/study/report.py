@@ -123,6 +123,7 @@ def write_data(
         "world": world,
         "stages_s": dict(stages),
         "samples": numbers.samples,
+        "sample_digests": numbers.sample_digests,
         "results": [plain(r) for r in numbers.results],
         "differences": [plain(d) for d in differences],
         **adaptive_metrics,

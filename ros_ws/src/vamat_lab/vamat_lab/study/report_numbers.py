@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vamat_bag.dataset import sample_digests
 from vamat_classify.core.dataset import ModalityDataset
 from vamat_classify.core.priors import prior_info
 from vamat_common.vocabulary import MODALITIES
@@ -79,6 +80,7 @@ class StudyNumbers:
     labels: tuple[str, ...]
     objects: int
     samples: dict[str, dict[str, int]]  # modality -> strategy -> samples
+    sample_digests: dict[str, dict[str, dict[str, object]]]  # what was sensed (vamat_bag.dataset)
     results: list[Result]
     differences: list[Difference]  # attention minus random
     init_differences: list[Difference]  # prior minus scratch (none without a prior)
@@ -106,6 +108,9 @@ def study_numbers(
         labels=labels,
         objects=sum(len(fold) for fold in splits.by_object),
         samples=samples,
+        sample_digests=sample_digests(
+            (m, s, e, i, x) for m, d in datasets.items()
+            for s, e, i, x in zip(d.strategies, d.episode_ids, d.indices, d.inputs, strict=True)),
         results=results,
         differences=paired_differences(results, settings),
         init_differences=init_differences(results, settings),
