@@ -18,14 +18,9 @@ from pathlib import Path
 import pytest
 
 from vamat_cell.core.cell_plan import NodeLaunch
-from vamat_cell.core.process_supervisor import (
-    ConsoleSink,
-    ExitAction,
-    NodeExit,
-    NodeStartError,
-    ProcessSupervisor,
-    group_members,
-)
+from vamat_cell.core.console_sink import ConsoleSink
+from vamat_cell.core.node_exits import ExitAction, NodeExit
+from vamat_cell.core.process_supervisor import NodeStartError, ProcessSupervisor, group_members
 
 
 def shell_node(name: str, script: str, **fields: object) -> NodeLaunch:
@@ -133,7 +128,8 @@ import io, os, sys, time
 from pathlib import Path
 from vamat_cell.core.cell_plan import NodeLaunch
 from vamat_cell.core.domain import claim_domain
-from vamat_cell.core.process_supervisor import ConsoleSink, ProcessSupervisor
+from vamat_cell.core.console_sink import ConsoleSink
+from vamat_cell.core.process_supervisor import ProcessSupervisor
 def node(name, script):
     return NodeLaunch(name=name, command=("sh", "-c", script), namespace="/", services=(), topics=(),
                       external=False, respawn=False, max_respawns=0, respawn_delay_s=0.0,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import io
 
-from vamat_cell.core.process_supervisor import ConsoleSink
+from vamat_cell.core.console_sink import ConsoleSink
 from vamat_lab.episode_progress import EpisodeProgress
 
 #: Lines as rcutils formats them for the orchestrator and the fusion node.

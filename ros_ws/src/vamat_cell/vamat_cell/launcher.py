@@ -12,11 +12,11 @@ the launcher is in this module.
 from __future__ import annotations
 
 import contextlib
+import functools
 import logging
 import signal
 import sys
 import threading
-import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,23 +26,16 @@ import yaml
 from vamat_bag.reader import BagReadError
 from vamat_bag.repair import DAMAGED_RECORD_ERRORS, BagRepairError, repair_bag, unfinished_bags
 from vamat_cell.core.cell_config import CellConfigError, apply_settings, load_cell_config, select_nodes
-from vamat_cell.core.cell_plan import CellPlan, NodeLaunch, plan_cell
+from vamat_cell.core.cell_plan import CellPlan, plan_cell
+from vamat_cell.core.console_sink import ConsoleSink
 from vamat_cell.core.domain import claim_domain, isolated_environment
-from vamat_cell.core.process_supervisor import (
-    ConsoleSink,
-    ExitAction,
-    NodeExit,
-    NodeStartError,
-    ProcessSupervisor,
-)
+from vamat_cell.core.node_exits import EXIT_FAILED, EXIT_OK
+from vamat_cell.core.process_supervisor import ProcessSupervisor
 
 logger = logging.getLogger("vamat_cell.launcher")
 
-EXIT_OK = 0
-EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130  # 128 + SIGINT: a job's run stopped by Ctrl-C or SIGTERM (interrupted_code)
-POLL_INTERVAL_S = 0.1
 
 
 @dataclass(frozen=True)
@@ -130,112 +123,15 @@ def run(
     logger.info("run %s in ROS domain %d; logs in %s", plan.run_id, domain_id, logs)
     code: int | None = None
     try:
-        # The node that ends the run (the orchestrator) starts once every other node is up,
-        # so that its first episode finds the services, the classifiers' models and the recorder.
-        workers = [node for node in plan.nodes if not node.exit_stops_cell]
-        drivers = [node for node in plan.nodes if node.exit_stops_cell]
-        code = start_and_wait(plan, workers, supervisor, domain_id, stop)
-        if code is None and drivers:
-            code = start_and_wait(plan, drivers, supervisor, domain_id, stop)
-        if code is None:
-            what = "serving until Ctrl-C (no episodes)" if serve else "running until its work ends or Ctrl-C"
-            logger.info("cell up: %d nodes in ROS domain %d, %s", len(plan.nodes), domain_id, what)
-            code = supervise(plan, supervisor, domain_id, stop)
+        code = supervisor.run(plan, functools.partial(graph_probe, domain_id), stop, domain_id=domain_id,
+                              serve=serve)
         if code == EXIT_OK and stop.is_set():  # stopped while starting or running
             code = interrupted_code
-    except NodeStartError as error:
-        logger.error("%s", error)
-        code = EXIT_FAILED
     finally:
-        supervisor.stop(plan.sigint_timeout_s, plan.sigterm_timeout_s)
         logger.info("cell stopped (exit code %d)", code if code is not None else EXIT_FAILED)
         logging.getLogger("vamat_cell").removeHandler(handler)
         handler.close()
     return code if code is not None else EXIT_FAILED
-
-
-def supervise(plan: CellPlan, supervisor: ProcessSupervisor, domain_id: int, stop: threading.Event) -> int:
-    """Watch the nodes until ``stop`` is set (exit 0) or an exit ends the cell.
-
-    A respawned node is up again once the services and topics it must serve are back in the
-    graph (a probe of the graph is open only while one is coming back), so that the stop line
-    tells which nodes were up.
-    """
-    awaited = {node.name: awaited_names(node) for node in plan.nodes}
-    with contextlib.ExitStack() as probes:
-        probe: GraphProbe | None = None
-        while not stop.is_set():
-            for node_exit in supervisor.poll():
-                code = handle_exit(node_exit)
-                if code is not None:
-                    return code
-            if coming_back := supervisor.coming_back():
-                probe = probe or probes.enter_context(graph_probe(domain_id))
-                supervisor.mark_up(name for name in coming_back if all(map(probe.has, awaited[name])))
-            stop.wait(POLL_INTERVAL_S)
-    logger.info("stop requested")
-    return EXIT_OK
-
-
-def awaited_names(node: NodeLaunch) -> list[str]:
-    """What a node must serve to be up: ``"service /name"`` and ``"topic /name"`` (GraphProbe.has)."""
-    return [*(f"service {name}" for name in node.services), *(f"topic {name}" for name in node.topics)]
-
-
-def handle_exit(node_exit: NodeExit) -> int | None:
-    """Report a node's exit; return the cell's exit code when it ends the cell, else None."""
-    if node_exit.action is ExitAction.END_CELL:
-        (logger.info if node_exit.returncode == 0 else logger.warning)("%s", node_exit.describe())
-        return node_exit.returncode if node_exit.returncode >= 0 else 128 - node_exit.returncode
-    if node_exit.action is ExitAction.RESPAWN:
-        logger.warning("%s", node_exit.describe())
-        return None
-    logger.error("%s", node_exit.describe())
-    return EXIT_FAILED
-
-
-def start_and_wait(plan: CellPlan, nodes: list[NodeLaunch], supervisor: ProcessSupervisor, domain_id: int,
-                   stop: threading.Event) -> int | None:
-    """Start ``nodes`` (not the external ones) and wait until they serve what they must."""
-    for node in nodes:
-        if not node.external:
-            supervisor.start(node)
-    code = wait_until_up(plan, nodes, supervisor, domain_id, stop)
-    if code is None:
-        supervisor.mark_up(node.name for node in nodes)
-    return code
-
-
-def wait_until_up(plan: CellPlan, nodes: list[NodeLaunch], supervisor: ProcessSupervisor, domain_id: int,
-                  stop: threading.Event) -> int | None:
-    """Wait for the services and topics of ``nodes``; return None when up, else the cell's exit code."""
-    owners = {node.name: f"node '{node.name}'" + (" (external)" if node.external else "") for node in nodes}
-    awaited = [(what, owners[node.name]) for node in nodes for what in awaited_names(node)]
-    if not awaited:
-        return None
-    exited: list[str] = []
-    deadline = time.monotonic() + plan.startup_timeout_s
-    with graph_probe(domain_id) as probe:
-        while True:
-            missing = [(what, owner) for what, owner in awaited if not probe.has(what)]
-            if not missing:
-                return None
-            for node_exit in supervisor.poll():
-                exited.append(node_exit.name)
-                code = handle_exit(node_exit)
-                if code is not None:
-                    logger.error("the cell did not come up: node '%s' exited while starting", node_exit.name)
-                    return code
-            if stop.is_set():
-                logger.info("stop requested while starting")
-                return EXIT_OK
-            if time.monotonic() > deadline:
-                names = "; ".join(f"{what} (of {owner})" for what, owner in missing)
-                died = f"; nodes that exited meanwhile: {', '.join(sorted(set(exited)))}" if exited else ""
-                logger.error("the cell did not come up within %.0f s: missing %s%s",
-                             plan.startup_timeout_s, names, died)
-                return EXIT_FAILED
-            stop.wait(POLL_INTERVAL_S)
 
 
 class GraphProbe:

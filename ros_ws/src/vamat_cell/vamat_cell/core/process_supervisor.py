@@ -13,7 +13,6 @@ while any process of the cell lives.
 from __future__ import annotations
 
 import contextlib
-import enum
 import logging
 import os
 import shutil
@@ -23,121 +22,44 @@ import sys
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Iterable, Mapping
+from contextlib import AbstractContextManager
 from pathlib import Path
-from typing import TextIO
-
-from tqdm import tqdm
+from typing import Protocol, TextIO
 
 from vamat_cell.core import parent_death
-from vamat_cell.core.cell_plan import NodeLaunch
+from vamat_cell.core.cell_plan import CellPlan, NodeLaunch
+from vamat_cell.core.console_sink import ConsoleSink
+from vamat_cell.core.node_exits import EXIT_FAILED, EXIT_OK, ExitAction, NodeExit, handle_exit
 
 logger = logging.getLogger(__name__)
 
-#: ANSI colours for the ``[name]`` prefixes on a terminal, cycled over the nodes.
-COLOURS = ("\033[36m", "\033[32m", "\033[33m", "\033[35m", "\033[34m", "\033[96m", "\033[92m", "\033[93m")
-RESET = "\033[0m"
 #: How long SIGKILL may take before a stop gives up waiting (the kernel is never slower).
 KILL_TIMEOUT_S = 5.0
 POLL_INTERVAL_S = 0.05
+#: How often a running cell is looked at: exits, respawned nodes coming back, a stop request.
+WATCH_INTERVAL_S = 0.1
 #: The file every node starts through (see ``parent_death``).
 PARENT_DEATH = parent_death.__file__
+
+
+class GraphProbe(Protocol):
+    """What the supervisor asks of the graph: whether ``"service /name"`` or ``"topic /name"`` exists."""
+
+    def has(self, what: str) -> bool: ...
+
+
+#: Opens a probe of the cell's graph for as long as the supervisor waits for nodes to come up.
+ProbeFactory = Callable[[], AbstractContextManager[GraphProbe]]
 
 
 class NodeStartError(RuntimeError):
     """A node's program could not be executed (removed or made unexecutable since planning)."""
 
 
-class ExitAction(enum.Enum):
-    """What the cell does about a node that exited on its own."""
-
-    RESPAWN = "respawn"  # restart it after its delay
-    STOP_CELL = "stop cell"  # a failure: stop everything, the run fails
-    END_CELL = "end cell"  # an exit_stops_cell node finished: stop everything with its code
-
-
-@dataclass(frozen=True)
-class NodeExit:
-    """A node exited without being asked to: who, how, its last output and what happens next."""
-
-    name: str
-    returncode: int
-    last_lines: tuple[str, ...]
-    action: ExitAction
-    respawns: int = 0  # how often the node was restarted before this exit
-
-    def describe(self) -> str:
-        """Return the multi-line report the launcher prints: who, how, what next, its last output."""
-        how = describe_returncode(self.returncode)
-        if self.action is ExitAction.END_CELL:
-            head = f"node '{self.name}' finished with {how}: stopping the cell"
-            if self.returncode == 0:
-                return head
-        elif self.action is ExitAction.RESPAWN:
-            head = f"node '{self.name}' exited unexpectedly with {how}: respawning it"
-        else:
-            gave_up = f" after {self.respawns} respawns" if self.respawns else ""
-            head = f"node '{self.name}' exited unexpectedly with {how}{gave_up}: stopping the cell"
-        tail = "".join(f"\n    | {line}" for line in self.last_lines) or "\n    (no output)"
-        return f"{head}; its last output:{tail}"
-
-
-def describe_returncode(returncode: int) -> str:
-    if returncode < 0:
-        try:
-            return f"signal {signal.Signals(-returncode).name}"
-        except ValueError:
-            return f"signal {-returncode}"
-    return f"exit code {returncode}"
-
-
-#: What the console shows of the nodes' output: every line, warnings and errors only, or nothing.
-ECHO_LEVELS = ("all", "warnings", "none")
-#: How rcutils starts a log line below warning severity (RCUTILS_CONSOLE_OUTPUT_FORMAT's default).
-QUIET_SEVERITIES = ("[INFO]", "[DEBUG]")
-
-
-def is_notable(line: str) -> bool:
-    """Whether a node's output line is a warning, an error or not a log line (a traceback, a crash)."""
-    return not line.startswith(QUIET_SEVERITIES)
-
-
-class ConsoleSink:
-    """Write node output lines to one stream, ``[name]``-prefixed, one whole line at a time.
-
-    ``echo`` says which lines the stream gets (``ECHO_LEVELS``); every line goes to the
-    ``watchers`` (a progress display reads the orchestrator's) whatever it shows. Lines are
-    written with ``tqdm.write``, so that they do not break a progress bar on the same console.
-    """
-
-    def __init__(self, stream: TextIO | None, colour: bool = False, echo: str = "all",
-                 watchers: Sequence[Callable[[str, str], None]] = ()) -> None:
-        if echo not in ECHO_LEVELS:
-            raise ValueError(f"echo must be one of {ECHO_LEVELS}, not {echo!r}")
-        self._stream: TextIO | None = stream
-        self._colour = colour
-        self._echo = echo
-        self._watchers = tuple(watchers)
-        self._lock = threading.Lock()
-        self._colours: dict[str, str] = {}
-
-    def write(self, name: str, line: str) -> None:
-        prefix = f"[{name}]"
-        if self._colour:
-            colour = self._colours.setdefault(name, COLOURS[len(self._colours) % len(COLOURS)])
-            prefix = f"{colour}{prefix}{RESET}"
-        with self._lock:
-            for watcher in self._watchers:
-                watcher(name, line)
-            shown = self._echo == "all" or (self._echo == "warnings" and is_notable(line))
-            if self._stream is None or not shown:
-                return
-            try:
-                tqdm.write(f"{prefix} {line}", file=self._stream)
-                self._stream.flush()
-            except (OSError, ValueError):  # the console went away: keep draining into the logs
-                self._stream = None
+def awaited_names(node: NodeLaunch) -> list[str]:
+    """What a node must serve to be up: ``"service /name"`` and ``"topic /name"`` (``GraphProbe.has``)."""
+    return [*(f"service {name}" for name in node.services), *(f"topic {name}" for name in node.topics)]
 
 
 def group_members(pgid: int) -> list[int]:
@@ -333,3 +255,97 @@ class ProcessSupervisor:
             logger.error("processes of %s survived SIGKILL (uninterruptible?)", ", ".join(leftovers))
         self._running.clear()
         return {name: node.poll() for name, node in self._nodes.items()}
+
+    def run(self, plan: CellPlan, probe: ProbeFactory, stop: threading.Event, *, domain_id: int,
+            serve: bool = False) -> int:
+        """Start the plan's nodes, wait until they are up, watch them until ``stop`` or an exit
+        ends the cell, stop them all; return the cell's exit code.
+
+        The node that ends the run (the orchestrator) starts once every other node is up, so that
+        its first episode finds the services, the classifiers' models and the recorder.
+        """
+        code: int | None = EXIT_FAILED
+        try:
+            workers = [node for node in plan.nodes if not node.exit_stops_cell]
+            drivers = [node for node in plan.nodes if node.exit_stops_cell]
+            code = self._start_and_wait(plan, workers, probe, stop)
+            if code is None and drivers:
+                code = self._start_and_wait(plan, drivers, probe, stop)
+            if code is None:
+                what = ("serving until Ctrl-C (no episodes)" if serve
+                        else "running until its work ends or Ctrl-C")
+                logger.info("cell up: %d nodes in ROS domain %d, %s", len(plan.nodes), domain_id, what)
+                code = self._watch(plan, probe, stop)
+        except NodeStartError as error:
+            logger.error("%s", error)
+            code = EXIT_FAILED
+        finally:
+            self.stop(plan.sigint_timeout_s, plan.sigterm_timeout_s)
+        return code
+
+    def _start_and_wait(self, plan: CellPlan, nodes: list[NodeLaunch], probe: ProbeFactory,
+                        stop: threading.Event) -> int | None:
+        """Start ``nodes`` (not the external ones) and wait until they serve what they must."""
+        for node in nodes:
+            if not node.external:
+                self.start(node)
+        code = self._wait_until_up(plan, nodes, probe, stop)
+        if code is None:
+            self.mark_up(node.name for node in nodes)
+        return code
+
+    def _wait_until_up(self, plan: CellPlan, nodes: list[NodeLaunch], probe: ProbeFactory,
+                       stop: threading.Event) -> int | None:
+        """Wait for the services and topics of ``nodes``; return None when up, else the cell's exit code."""
+        owners = {node.name: f"node '{node.name}'" + (" (external)" if node.external else "")
+                  for node in nodes}
+        awaited = [(what, owners[node.name]) for node in nodes for what in awaited_names(node)]
+        if not awaited:
+            return None
+        exited: list[str] = []
+        deadline = time.monotonic() + plan.startup_timeout_s
+        with probe() as graph:
+            while True:
+                missing = [(what, owner) for what, owner in awaited if not graph.has(what)]
+                if not missing:
+                    return None
+                for node_exit in self.poll():
+                    exited.append(node_exit.name)
+                    code = handle_exit(node_exit)
+                    if code is not None:
+                        logger.error("the cell did not come up: node '%s' exited while starting",
+                                     node_exit.name)
+                        return code
+                if stop.is_set():
+                    logger.info("stop requested while starting")
+                    return EXIT_OK
+                if time.monotonic() > deadline:
+                    names = "; ".join(f"{what} (of {owner})" for what, owner in missing)
+                    died = (f"; nodes that exited meanwhile: {', '.join(sorted(set(exited)))}"
+                            if exited else "")
+                    logger.error("the cell did not come up within %.0f s: missing %s%s",
+                                 plan.startup_timeout_s, names, died)
+                    return EXIT_FAILED
+                stop.wait(WATCH_INTERVAL_S)
+
+    def _watch(self, plan: CellPlan, probe: ProbeFactory, stop: threading.Event) -> int:
+        """Watch the nodes until ``stop`` is set (exit 0) or an exit ends the cell.
+
+        A respawned node is up again once the services and topics it must serve are back in the
+        graph (a probe is open only while one is coming back), so that the stop line tells which
+        nodes were up.
+        """
+        awaited = {node.name: awaited_names(node) for node in plan.nodes}
+        with contextlib.ExitStack() as probes:
+            graph: GraphProbe | None = None
+            while not stop.is_set():
+                for node_exit in self.poll():
+                    code = handle_exit(node_exit)
+                    if code is not None:
+                        return code
+                if coming_back := self.coming_back():
+                    graph = graph or probes.enter_context(probe())
+                    self.mark_up(name for name in coming_back if all(map(graph.has, awaited[name])))
+                stop.wait(WATCH_INTERVAL_S)
+        logger.info("stop requested")
+        return EXIT_OK
