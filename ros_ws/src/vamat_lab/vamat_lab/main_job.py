@@ -132,6 +132,20 @@ def with_progress(
     return dataclasses.replace(base, watchers=(*base.watchers, progress.watch)), progress
 
 
+def launch_watched(options: launcher.LaunchOptions, description: str) -> int:
+    """Run the cell of ``options`` under a progress bar over its episodes; return its exit code.
+
+    The bar ends complete when the run ended by itself, else where the run got to.
+    """
+    options, progress = with_progress(options, description)
+    code = launcher.EXIT_FAILED
+    try:
+        code = launcher.launch(options)
+    finally:
+        progress.close(finished=code == launcher.EXIT_OK)
+    return code
+
+
 def collect_and_train(
     config: JobConfig, base: launcher.LaunchOptions, train_objects: list[str], models: Path
 ) -> int:
@@ -173,12 +187,7 @@ def evaluate(config: JobConfig, base: launcher.LaunchOptions, held_out: list[str
     options = dataclasses.replace(base, settings=(*episodes, *model_settings(models), *base.settings))
     plan = launcher.prepare(options)
     logger.info("stage 3/3: evaluating on %d held-out objects into %s", len(held_out), plan.bag_path)
-    options, progress = with_progress(options, "evaluating")
-    code = launcher.EXIT_FAILED
-    try:
-        code = launcher.launch(dataclasses.replace(options, run_id=plan.run_id))
-    finally:
-        progress.close(finished=code == launcher.EXIT_OK)
+    code = launch_watched(dataclasses.replace(options, run_id=plan.run_id), "evaluating")
     if not plan.bag_path.exists():
         return JobResult(code or launcher.EXIT_FAILED, [], None, None)
     results = episode_results([plan.bag_path])
@@ -225,12 +234,7 @@ def replay(options: launcher.LaunchOptions, replayed_bag: Path, models: Path | N
     options = dataclasses.replace(options, settings=(*settings, *options.settings),
                                   interrupted_code=launcher.EXIT_INTERRUPTED)
     plan = launcher.prepare(options)  # fixes the run id, so that the replay's own bag is known
-    options, progress = with_progress(options, "replaying")
-    code = launcher.EXIT_FAILED
-    try:
-        code = launcher.launch(dataclasses.replace(options, run_id=plan.run_id))
-    finally:
-        progress.close(finished=code == launcher.EXIT_OK)
+    code = launch_watched(dataclasses.replace(options, run_id=plan.run_id), "replaying")
     try:
         results = episode_results([plan.bag_path], ground_truth_bags=[replayed_bag])
     except BagReadError as error:
