@@ -36,7 +36,7 @@ REQUIREMENTS = ROOT / "requirements"
 MIN_PYTHON = (3, 10)
 #: Set in the re-executed process to the digest of the environment it runs in.
 READY_VARIABLE = "VAMAT_ENV_READY"
-#: The thread count of torch's and OpenBLAS's pools in every vamat process: a reduction is split by
+#: The thread count of torch's and OpenBLAS's pools under pinned numerics: a reduction is split by
 #: the thread count, so another count gives other last bits (a 16-core machine, a 2-core one).
 THREADS = "2"
 #: Kernels pinned where the CPU has AVX2 and FMA: OpenBLAS and oneDNN otherwise choose theirs per
@@ -232,21 +232,18 @@ def run_environment(digest: str) -> dict[str, str]:
     """Return the environment of a process that uses the built workspace.
 
     It is what ``source ros_ws/install/setup.sh`` gives, so that colcon's own hooks (develop
-    paths of ``--symlink-install``, library paths) stay the single source of truth, with the
-    numerics that make the same seed give the same bits on other machines (``numerics``).
+    paths of ``--symlink-install``, library paths) stay the single source of truth.
     """
     script = f'. "{INSTALL / "setup.sh"}" && env -0'
     output = subprocess.run(["sh", "-c", script], check=True, capture_output=True,
                             env=build_environment()).stdout
     env = dict(item.split("=", 1) for item in output.decode().split("\0") if "=" in item)
-    for name, value in numerics(cpu_flags()).items():
-        env.setdefault(name, value)  # what the caller sets wins: more threads, faster kernels
     env[READY_VARIABLE] = digest
     return env
 
 
 def numerics(flags: set[str]) -> dict[str, str]:
-    """The thread count and, on a CPU with AVX2 and FMA, the kernels every vamat process uses."""
+    """The pinned numerics: the thread count and, on a CPU with AVX2 and FMA, the kernels."""
     return {"OMP_NUM_THREADS": THREADS, **(AVX2_KERNELS if {"avx2", "fma"} <= flags else {})}
 
 
@@ -290,13 +287,21 @@ def inside() -> bool:
     return in_venv and bool(os.environ.get(READY_VARIABLE))
 
 
-def enter() -> None:
-    """Re-execute the calling script inside the environment, preparing it first if needed."""
-    if inside():
+def enter(pinned_numerics: bool = False) -> None:
+    """Re-execute the calling script inside the environment, preparing it first if needed.
+
+    With ``pinned_numerics`` (the study) the process and its children also get ``numerics``, so
+    that the same seed gives the same bits on other machines at the price of the fastest kernels;
+    what the caller's environment sets wins.
+    """
+    pins = numerics(cpu_flags()) if pinned_numerics else {}
+    if inside() and all(name in os.environ for name in pins):
         return
     try:
-        env = prepare()
+        env = dict(os.environ) if inside() else prepare()
     except BootstrapError as error:
         log(str(error))
         raise SystemExit(1) from None
+    for name, value in pins.items():
+        env.setdefault(name, value)
     os.execve(str(venv_python()), [str(venv_python()), *sys.argv], env)

@@ -92,5 +92,5 @@ def main(args: argparse.Namespace) -> int:
 
 
 if __name__ == "__main__":
-    bootstrap.enter()
+    bootstrap.enter(pinned_numerics=True)  # numbers that two machines can compare
     raise SystemExit(main(get_args_parser().parse_args()))

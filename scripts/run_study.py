@@ -281,5 +281,5 @@ def evaluate(args, settings, collection, materials, bags: list[Path], world: dic
 
 
 if __name__ == "__main__":
-    bootstrap.enter()
+    bootstrap.enter(pinned_numerics=True)  # numbers that two machines can compare
     raise SystemExit(main(get_args_parser().parse_args()))

@@ -61,17 +61,33 @@ def test_numerics_pin_threads_everywhere_and_avx2_kernels_where_the_cpu_has_them
     assert pinned["ATEN_CPU_CAPABILITY"] == "avx2" and pinned["OMP_NUM_THREADS"] == "2"
 
 
-def test_a_process_in_the_environment_runs_with_the_numerics_unless_the_caller_set_them() -> None:
-    env = {key: value for key, value in os.environ.items()
-           if key not in (bootstrap.READY_VARIABLE, "PYTHONPATH", "_ROS_WHEELS_BOOTSTRAP_COMPLETE",
-                          "OMP_NUM_THREADS", "ONEDNN_MAX_CPU_ISA")}
-    command = [sys.executable, str(REPO / "scripts" / "env.py"), "--", "python", "-c",
-               "import os, torch; print(os.environ['OMP_NUM_THREADS'], torch.get_num_threads(), "
-               "os.environ.get('ONEDNN_MAX_CPU_ISA', '-'))"]
-    result = subprocess.run(command, capture_output=True, text=True, env=env, check=False)
+PINNED = ("OMP_NUM_THREADS", *bootstrap.AVX2_KERNELS)
+PRINT_NUMERICS = """
+import os, sys
+sys.path.insert(0, {scripts!r})
+import bootstrap
+bootstrap.enter(pinned_numerics={pinned})
+import torch
+print(os.environ.get("OMP_NUM_THREADS", "-"), torch.get_num_threads(),
+      os.environ.get("ONEDNN_MAX_CPU_ISA", "-"))
+"""
+
+
+def numerics_seen(tmp_path: Path, pinned: bool, **env_vars: str) -> list[str]:
+    """What a script entering the environment (with pinned numerics or not) runs with."""
+    script = tmp_path / f"numerics_{pinned}.py"
+    script.write_text(PRINT_NUMERICS.format(scripts=str(REPO / "scripts"), pinned=pinned))
+    outside = (bootstrap.READY_VARIABLE, "PYTHONPATH", "_ROS_WHEELS_BOOTSTRAP_COMPLETE", *PINNED)
+    env = {key: value for key, value in os.environ.items() if key not in outside}
+    result = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                            env={**env, **env_vars}, check=False)
     assert result.returncode == 0, result.stderr
+    return result.stdout.split()
+
+
+def test_the_study_runs_with_pinned_numerics_unless_the_caller_set_them(tmp_path: Path) -> None:
     expected = bootstrap.numerics(bootstrap.cpu_flags()).get("ONEDNN_MAX_CPU_ISA", "-")
-    assert result.stdout.split() == ["2", "2", expected]
-    result = subprocess.run(command, capture_output=True, text=True, env={**env, "OMP_NUM_THREADS": "1"},
-                            check=False)
-    assert result.stdout.split()[:2] == ["1", "1"], result.stderr
+    assert numerics_seen(tmp_path, pinned=True) == ["2", "2", expected]
+    assert numerics_seen(tmp_path, pinned=True, OMP_NUM_THREADS="1")[:2] == ["1", "1"]
+    unpinned = numerics_seen(tmp_path, pinned=False)
+    assert unpinned[0] == "-" and unpinned[2] == "-"  # the cell and the main job: the machine's own
