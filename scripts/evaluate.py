@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import sys
 import time
 from pathlib import Path
 
@@ -180,4 +181,10 @@ def main(args: argparse.Namespace) -> dict:
 
 if __name__ == "__main__":
     bootstrap.enter()
-    main(get_args_parser().parse_args())
+    from vamat_bag.reader import BagReadError
+
+    try:
+        main(get_args_parser().parse_args())
+    except BagReadError as error:  # unreadable, or a bag from others whose types are refused
+        print(f"evaluate.py: error: {error}", file=sys.stderr)
+        sys.exit(2)

@@ -88,6 +88,7 @@ def settings_from(args: argparse.Namespace):
 def main(args: argparse.Namespace) -> int:
     import torch.distributed as dist
 
+    from vamat_bag.reader import BagReadError
     from vamat_classify.core.dataset import DatasetError
     from vamat_classify.core.priors import PRIOR_INFO
     from vamat_classify.dataset_cache import load_bags
@@ -123,7 +124,7 @@ def main(args: argparse.Namespace) -> int:
             time.perf_counter() - started,
         )
         info = build_prior(datasets, settings, output, source)
-    except (DatasetError, FileNotFoundError, ValueError) as error:
+    except (DatasetError, FileNotFoundError, ValueError, BagReadError) as error:
         print(f"pretrain.py: error: {error}", file=sys.stderr)
         return 2
     finally:

@@ -57,6 +57,7 @@ def get_args_parser() -> argparse.ArgumentParser:
 
 
 def main(args: argparse.Namespace) -> int:
+    from vamat_bag.reader import BagReadError
     from vamat_classify import model_store
     from vamat_classify.core.dataset import DatasetError
     from vamat_classify.core.priors import PriorError
@@ -84,7 +85,7 @@ def main(args: argparse.Namespace) -> int:
             source,
             Path("runs/cache"),
         )
-    except (DatasetError, PriorError, FileNotFoundError) as error:
+    except (DatasetError, PriorError, FileNotFoundError, BagReadError) as error:
         print(f"run_benchmark.py: error: {error}", file=sys.stderr)
         return 2
     print(f"\n{report.read_text()}\nreport: {report}\nmodels: {run}")

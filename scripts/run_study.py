@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 import time
 from pathlib import Path
@@ -246,8 +247,9 @@ def evaluate(args, settings, collection, materials, bags: list[Path], world: dic
     started = time.perf_counter()
     datasets = load_study_datasets(bags, Path("runs/cache"))
     stages["read bags"] = time.perf_counter() - started
-    # the folds depend on the samples (the bags), the settings and the classifiers' code
-    key = stable_digest(*world["bags"], settings.as_dict(), module_digest("vamat_lab.study.run"))
+    # the folds depend on the samples (the bags), the settings, the classifiers' code and the numerics
+    numerics = {name: os.environ.get(name, "") for name in ("OMP_NUM_THREADS", *bootstrap.AVX2_KERNELS)}
+    key = stable_digest(*world["bags"], settings.as_dict(), module_digest("vamat_lab.study.run"), numerics)
     work = args.work_dir / f"{args.name}-{key[:12]}"
     logging.info(
         "stage 2/3 folds: %s; results kept in %s",

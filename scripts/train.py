@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import sys
 from pathlib import Path
 
 import bootstrap
@@ -115,4 +116,10 @@ def main(args: argparse.Namespace) -> dict:
 
 if __name__ == "__main__":
     bootstrap.enter()
-    main(get_args_parser().parse_args())
+    from vamat_bag.reader import BagReadError
+
+    try:
+        main(get_args_parser().parse_args())
+    except BagReadError as error:  # unreadable, or a bag from others whose types are refused
+        print(f"train.py: error: {error}", file=sys.stderr)
+        sys.exit(2)

@@ -8,7 +8,14 @@ import pytest
 from test_playback import RunEpisode, write_run_bag
 
 from vamat_common.vocabulary import MODALITIES
-from vamat_lab.run_results import Accuracy, accuracy_by_strategy, episode_results, format_table
+from vamat_lab.run_results import (
+    Accuracy,
+    accuracy_by_strategy,
+    episode_results,
+    format_table,
+    interruption_line,
+    with_unstarted,
+)
 
 EPISODES = [
     RunEpisode("mug_1", "attention", "ceramic", "ceramic", ("ceramic", "plastic", "ceramic")),
@@ -75,3 +82,16 @@ def test_the_accuracy_lines_give_probes_cost_and_why_adaptive_episodes_stopped(t
     assert "; 7.5 probes, 20.0 s per episode; stopped budget 1, confident 1" in table
     assert "accuracy attention: fusion 2/2 (100.0 %), 1 undecided; vision 1/2 (50.0 %)" in table
     assert "6.0 probes, 16.0 s per episode\n" in table  # fixed plans stop by their plan: no reasons
+
+
+def test_an_interrupted_run_lists_the_episodes_it_never_started(live_bag: Path) -> None:
+    results = episode_results([live_bag])
+    started = [(r.object_id, r.strategy) for r in results]
+    planned = [*started, ("never_1", "attention"), ("never_1", "random")]
+    listed = with_unstarted(results, planned)
+    assert listed[:len(results)] == results
+    assert [(r.episode_id, r.outcome) for r in listed[len(results):]] == [
+        ("never_1:attention", "not started"), ("never_1:random", "not started")]
+    decided = sum(r.outcome == "decided" for r in results)
+    assert interruption_line(listed) == f"interrupted: {decided} of {len(planned)} episodes decided"
+    assert format_table(listed).count("not started") == 2

@@ -4,7 +4,8 @@ Every ``cell/samples/<modality>`` message becomes a sample labelled through its 
 EpisodeEvent START names the episode's object, ``scene/ground_truth`` (MaterialLabel) names the
 object's material and ``scene/object`` (ObjectInfo) its household category, the label of
 material-free pretraining. Only this offline path reads ground truth; no node does. Nothing here
-needs rclpy or the interface packages: the reader decodes vamat types from the bag's own schemas.
+needs rclpy: the reader decodes vamat types from the bag's own schemas, once ``cell_topics`` has
+checked them against the installed interfaces (found through the ament index).
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ surfaces before anything starts; then the launcher claims a private ROS domain, 
 nodes, waits with a small rclpy node until every awaited service and topic exists, and
 supervises the nodes until Ctrl-C/SIGTERM, a failure, or the exit of the node that ends the run
 (``exit_stops_cell``, the orchestrator). Before it starts, the bags that crashed recorders left
-unfinished in the cell's bag folder are repaired (``core.bag_repair``). The only rclpy code of
+unfinished in the cell's bag folder are repaired (``vamat_bag.repair``). The only rclpy code of
 the launcher is in this module.
 """
 

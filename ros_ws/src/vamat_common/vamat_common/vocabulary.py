@@ -43,17 +43,17 @@ class Modality(Word):
 
 @dataclass(frozen=True)
 class Sensing:
-    """How the cell senses one modality: the probe service, its type, and the sensor's own topic."""
+    """How the cell senses one modality: the probe service and its type (the sample goes out as a
+    ``vamat_msgs/msg/Sample`` on ``Modality.sample_topic``)."""
 
     service: str  # relative to the cell's namespace
     service_type: str  # the ROS 2 interface type name of the service
-    data_topic: str  # what the sensor node publishes for every capture or probe
 
 
 SENSING: dict[Modality, Sensing] = {
-    Modality.VISION: Sensing("camera/capture", "vamat_msgs/srv/CaptureView", "camera/color/image_raw"),
-    Modality.TOUCH: Sensing("tactile/probe", "vamat_msgs/srv/TactileProbe", "tactile/image_raw"),
-    Modality.AUDIO: Sensing("impact_audio/probe", "vamat_msgs/srv/ImpactProbe", "impact_audio/audio"),
+    Modality.VISION: Sensing("camera/capture", "vamat_msgs/srv/CaptureView"),
+    Modality.TOUCH: Sensing("tactile/probe", "vamat_msgs/srv/TactileProbe"),
+    Modality.AUDIO: Sensing("impact_audio/probe", "vamat_msgs/srv/ImpactProbe"),
 }
 
 #: The modalities in their canonical order (fusion's feature order, the order streams start).

@@ -37,12 +37,16 @@ def episode_settings(
 def collect(
     base: launcher.LaunchOptions, settings: Sequence[str], run_id: str | None = None
 ) -> tuple[int, Path]:
-    """Run the collection cell with ``settings`` (after the base's own); return (exit code, bag path)."""
+    """Run the collection cell with ``settings`` (after the base's own); return (exit code, bag path).
+
+    A run stopped by a signal exits 130, so that its partial bag is never taken for a finished one.
+    """
     options = dataclasses.replace(
         base,
         only=COLLECTION_NODES,
         run_id=run_id,
         settings=(*settings, "orchestrator.wait_for_decision=false", *base.settings),
+        interrupted_code=launcher.EXIT_INTERRUPTED,
     )
     plan = launcher.prepare(options)
     code = launcher.launch(dataclasses.replace(options, run_id=plan.run_id))

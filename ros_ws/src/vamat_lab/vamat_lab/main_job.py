@@ -241,6 +241,8 @@ def replay(options: launcher.LaunchOptions, replayed_bag: Path, models: Path | N
         logger.error("no report: %s", error)
         return code or launcher.EXIT_FAILED
     print(f"\nreplay of {replayed_bag}:\n{format_table(results)}\nbag: {plan.bag_path}")
+    if code == launcher.EXIT_INTERRUPTED:
+        return code  # a partial replay reproduces only part of the run: nothing to check
     check = check_replay(replayed_bag, plan.bag_path)
     if check.steps:
         print(check.summary())

@@ -57,7 +57,7 @@ def network_task(
     model, metrics = train_network(subsets, config, preprocess, init_weights=weights, device=settings.device)
     classifier = MaterialClassifier(model, preprocess, data.label_names, key.name, settings.device)
     train_set, _ = embedding_set(classifier, subsets["train"])
-    _, val_probabilities = embedding_set(classifier, subsets["val"])  # for calibration (study_adaptive)
+    _, val_probabilities = embedding_set(classifier, subsets["val"])  # to calibrate (calibration_section)
     started = time.perf_counter()
     test_set, probabilities = embedding_set(classifier, subsets["test"])
     metrics["test_time_s"] = time.perf_counter() - started
