@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import sys
 import time
 from pathlib import Path
 
@@ -181,10 +180,7 @@ def main(args: argparse.Namespace) -> dict:
 
 if __name__ == "__main__":
     bootstrap.enter()
-    from vamat_bag.reader import BagReadError
+    from vamat_lab.command_line import refusing_bad_bags
 
-    try:
+    with refusing_bad_bags("evaluate.py"):
         main(get_args_parser().parse_args())
-    except BagReadError as error:  # unreadable, or a bag from others whose types are refused
-        print(f"evaluate.py: error: {error}", file=sys.stderr)
-        sys.exit(2)

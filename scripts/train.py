@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import logging
-import sys
 from pathlib import Path
 
 import bootstrap
@@ -116,10 +115,7 @@ def main(args: argparse.Namespace) -> dict:
 
 if __name__ == "__main__":
     bootstrap.enter()
-    from vamat_bag.reader import BagReadError
+    from vamat_lab.command_line import refusing_bad_bags
 
-    try:
+    with refusing_bad_bags("train.py"):
         main(get_args_parser().parse_args())
-    except BagReadError as error:  # unreadable, or a bag from others whose types are refused
-        print(f"train.py: error: {error}", file=sys.stderr)
-        sys.exit(2)
