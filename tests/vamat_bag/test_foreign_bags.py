@@ -150,3 +150,12 @@ def test_the_replay_and_the_bag_player_refuse_the_zen_bag_with_exit_2(crafted, t
     output = player.stdout + player.stderr
     assert player.returncode == 2 and "cannot replay" in output and "this/msg/Sample" in output, output
     assert ZEN not in output and "Traceback" not in output
+
+
+def test_training_refuses_a_foreign_bag_in_one_line_with_exit_2(crafted, tmp_path: Path) -> None:
+    train = run_python([str(REPO / "scripts" / "train.py"), "--bag", str(crafted["foreign"]),
+                        "--output-dir", str(tmp_path / "models")], tmp_path)
+    assert train.returncode == 2, train.stderr
+    assert train.stderr.strip().splitlines()[-1] == (
+        f"train.py: error: {TOPIC} carries 'std_msgs/msg/String', not the cell's vamat_msgs/msg/Sample")
+    assert "Traceback" not in train.stderr and not (tmp_path / "models").exists()

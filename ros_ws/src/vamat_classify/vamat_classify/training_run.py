@@ -83,13 +83,13 @@ def make_split(materials: dict[str, str], options: TrainingOptions) -> ObjectSpl
 
 def train_models(options: TrainingOptions, run: Path) -> dict:
     """Train every requested model into the run folder ``run`` (model_store's layout); return its summary."""
-    run.mkdir(parents=True, exist_ok=True)
-    config_path(run).write_text(json.dumps(options.as_dict(), indent=2))
     strategy = None if options.strategy == "all" else options.strategy
     datasets = {
         m: d.select(strategy=strategy) for m, d in load_bags(list(options.bags), options.cache_dir).items()
     }
     split = make_split(object_materials([datasets[m] for m in options.modalities]), options)
+    run.mkdir(parents=True, exist_ok=True)  # only once the bags are read: a refused bag leaves nothing
+    config_path(run).write_text(json.dumps(options.as_dict(), indent=2))
     initialisation = initialisation_name(options.init_weights)
     LOGGER.info(
         "split: %d train, %d val, %d test objects; initialisation: %s",
