@@ -112,18 +112,26 @@ def main(args: argparse.Namespace) -> int:
         f"{len(collection.objects)} objects in the collection; {seconds:.0f} s in this run"
     )
     if args.merge or args.engine == "dask":
-        from vamat_bag.merge import BagMergeError, merge_bags
-        from vamat_lab.study.collection import planned_bags
+        return merge_pool(collection, materials, root)
+    return launcher.EXIT_OK
 
-        try:
-            merged = merge_bags(
-                [root / planned.run_id for planned in planned_bags(collection, materials)],
-                pools.merged_bag(collection, materials, root),
-            )
-        except BagMergeError as error:
-            print(f"collect.py: error: {error}", file=sys.stderr)
-            return launcher.EXIT_FAILED
-        print(f"merged: {merged}")
+
+def merge_pool(collection, materials: dict[str, str], root: Path) -> int:
+    """Merge the collection's bags into the pool's one bag; return the exit code."""
+    from vamat_bag.merge import BagMergeError, merge_bags
+    from vamat_cell import launcher
+    from vamat_lab import pools
+    from vamat_lab.study.collection import planned_bags
+
+    try:
+        merged = merge_bags(
+            [root / planned.run_id for planned in planned_bags(collection, materials)],
+            pools.merged_bag(collection, materials, root),
+        )
+    except BagMergeError as error:
+        print(f"collect.py: error: {error}", file=sys.stderr)
+        return launcher.EXIT_FAILED
+    print(f"merged: {merged}")
     return launcher.EXIT_OK
 
 

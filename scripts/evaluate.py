@@ -120,15 +120,10 @@ def main(args: argparse.Namespace) -> dict:
 
     from vamat_classify.checkpoint import load_checkpoint
     from vamat_classify.core.classifier import MaterialClassifier
-    from vamat_classify.core.evaluation import evaluate_classifier, evaluate_fused, per_class_table
-    from vamat_classify.core.plots import plot_confusion_matrix
+    from vamat_classify.core.evaluation import evaluate_classifier, evaluate_fused
     from vamat_classify.dataset_cache import load_bags
 
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    run = args.output_dir / (args.run_name or time.strftime("%Y%m%d-%H%M%S"))
-    run.mkdir(parents=True, exist_ok=True)
-    (run / "config.json").write_text(json.dumps({k: [str(p) for p in v] if isinstance(v, list) else str(v)
-                                                 for k, v in vars(args).items()}, indent=2))
     datasets = load_bags(args.bag, args.cache_dir)
     strategies = sorted({s for d in datasets.values() for s in d.strategies})
     payloads = [(path, load_checkpoint(path)) for path in checkpoint_paths(args)]
@@ -157,6 +152,20 @@ def main(args: argparse.Namespace) -> dict:
                                     VOTES, args.n_combinations)
             if result is not None:
                 results.append(result)
+    return write_report(args, results, strategies, payloads)
+
+
+def write_report(args: argparse.Namespace, results: list, strategies: list[str], payloads: list) -> dict:
+    """Write the run folder: config.json, report.md with its confusion matrices, metrics.json."""
+    import numpy as np
+
+    from vamat_classify.core.evaluation import per_class_table
+    from vamat_classify.core.plots import plot_confusion_matrix
+
+    run = args.output_dir / (args.run_name or time.strftime("%Y%m%d-%H%M%S"))
+    run.mkdir(parents=True, exist_ok=True)
+    (run / "config.json").write_text(json.dumps({k: [str(p) for p in v] if isinstance(v, list) else str(v)
+                                                 for k, v in vars(args).items()}, indent=2))
     report = ["# vamat material classification report",
               f"Bags: {', '.join(str(b) for b in args.bag)}. Checkpoints: "
               f"{', '.join(str(c) for c in args.checkpoint)}. Evaluated on unseen objects only; voting draws "

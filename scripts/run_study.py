@@ -51,7 +51,6 @@ PRESETS: dict[str, dict] = {
 
 
 def get_args_parser() -> argparse.ArgumentParser:
-    from vamat_classify import model_store
 
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -81,29 +80,7 @@ def get_args_parser() -> argparse.ArgumentParser:
         default=None,
         help="episodes per object and strategy (each a collection run with its own seed)",
     )
-    parser.add_argument("--folds", type=int, default=None, help="k of the k-fold of both protocols")
-    parser.add_argument("--epochs", type=int, default=None, help="maximum training epochs per network")
-    parser.add_argument("--fusion-epochs", type=int, default=None, help="epochs of the fusion MLP")
-    parser.add_argument(
-        "--input-size",
-        choices=["cpu", "224", "64"],
-        default=None,
-        help="network input: cpu (112 px, 64 mel bands), the paper's 224 (128 bands) or "
-        "64 (32 bands, smoke runs)",
-    )
-    parser.add_argument(
-        "--backbones",
-        default="resnet18",
-        help="comma-separated: resnet18 (the paper's), densenet121, efficientnet_b0",
-    )
-    parser.add_argument("--protocols", default="by_object,by_sample", help="comma-separated protocols")
-    parser.add_argument(
-        "--prior",
-        default="auto",
-        help="also train every network from this prior folder (scripts/pretrain.py), beside scratch; "
-        f"auto: the default prior under {model_store.priors_dir()}/ if it was built for this world; "
-        "none: scratch only",
-    )
+    add_training_arguments(parser)
     parser.add_argument(
         "--seed", type=int, default=0, help="seeds the episodes, the folds and every training"
     )
@@ -130,6 +107,35 @@ def get_args_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--verbose", action="store_true", help="also print debug messages")
     return parser
+
+
+def add_training_arguments(parser: argparse.ArgumentParser) -> None:
+    """How the study's folds train: folds, epochs, input size, backbones, protocols, prior."""
+    from vamat_classify import model_store
+
+    parser.add_argument("--folds", type=int, default=None, help="k of the k-fold of both protocols")
+    parser.add_argument("--epochs", type=int, default=None, help="maximum training epochs per network")
+    parser.add_argument("--fusion-epochs", type=int, default=None, help="epochs of the fusion MLP")
+    parser.add_argument(
+        "--input-size",
+        choices=["cpu", "224", "64"],
+        default=None,
+        help="network input: cpu (112 px, 64 mel bands), the paper's 224 (128 bands) or "
+        "64 (32 bands, smoke runs)",
+    )
+    parser.add_argument(
+        "--backbones",
+        default="resnet18",
+        help="comma-separated: resnet18 (the paper's), densenet121, efficientnet_b0",
+    )
+    parser.add_argument("--protocols", default="by_object,by_sample", help="comma-separated protocols")
+    parser.add_argument(
+        "--prior",
+        default="auto",
+        help="also train every network from this prior folder (scripts/pretrain.py), beside scratch; "
+        f"auto: the default prior under {model_store.priors_dir()}/ if it was built for this world; "
+        "none: scratch only",
+    )
 
 
 def resolve(args: argparse.Namespace) -> argparse.Namespace:

@@ -23,6 +23,7 @@ import bootstrap
 
 def get_args_parser() -> argparse.ArgumentParser:
     from vamat_classify import model_store
+    from vamat_common.vocabulary import MODALITIES
 
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -31,11 +32,7 @@ def get_args_parser() -> argparse.ArgumentParser:
         "--bag", type=Path, nargs="+", required=True, help="rosbag2 MCAP bag folder(s) of the cell"
     )
     parser.add_argument(
-        "--modality",
-        nargs="+",
-        default=["vision", "touch", "audio"],
-        choices=["vision", "touch", "audio"],
-        help="modalities to train",
+        "--modality", nargs="+", default=list(MODALITIES), choices=MODALITIES, help="modalities to train"
     )
     parser.add_argument(
         "--backbone",
@@ -55,6 +52,25 @@ def get_args_parser() -> argparse.ArgumentParser:
         choices=["all", "attention", "random"],
         help="train on the samples of one sampling strategy only",
     )
+    add_recipe_arguments(parser)
+    parser.add_argument("--device", default="cpu", help="torch device, e.g. cpu or cuda")
+    parser.add_argument(
+        "--output-dir", type=Path, default=model_store.MODELS_DIR, help="parent of the run folder"
+    )
+    parser.add_argument("--run-name", default="", help="run folder name (default: time stamp)")
+    parser.add_argument(
+        "--cache-dir",
+        type=Path,
+        default=Path("runs/cache"),
+        help="where extracted bag samples are cached, keyed by bag content",
+    )
+    return parser
+
+
+def add_recipe_arguments(parser: argparse.ArgumentParser) -> None:
+    """How the networks train: epochs, batches, seed, split, initial weights, fusion."""
+    from vamat_classify import model_store
+
     parser.add_argument("--epochs", type=int, default=model_store.DEFAULT_EPOCHS,
                         help="maximum epochs per modality")
     parser.add_argument("--batch-size", type=int, default=model_store.DEFAULT_BATCH_SIZE,
@@ -73,18 +89,6 @@ def get_args_parser() -> argparse.ArgumentParser:
     parser.add_argument("--fusion", action="store_true", help="also train the feature-fusion MLP")
     parser.add_argument("--fusion-epochs", type=int, default=model_store.DEFAULT_FUSION_EPOCHS,
                         help="epochs of the fusion MLP")
-    parser.add_argument("--device", default="cpu", help="torch device, e.g. cpu or cuda")
-    parser.add_argument(
-        "--output-dir", type=Path, default=model_store.MODELS_DIR, help="parent of the run folder"
-    )
-    parser.add_argument("--run-name", default="", help="run folder name (default: time stamp)")
-    parser.add_argument(
-        "--cache-dir",
-        type=Path,
-        default=Path("runs/cache"),
-        help="where extracted bag samples are cached, keyed by bag content",
-    )
-    return parser
 
 
 def main(args: argparse.Namespace) -> dict:

@@ -79,20 +79,7 @@ class OrchestratorNode(Node):
             adaptive=self.config.adaptive,
         )
         group = ReentrantCallbackGroup()
-        clients = {name: self.create_client(srv_type, name, qos_profile=SERVICES, callback_group=group)
-                   for name, srv_type in SERVICE_TYPES.items()}
-        self._callers = {
-            name: RetryingCaller(
-                name,
-                client,
-                self.config.retry_policy,
-                spinning.wait_for,
-                self.runner.aborting,
-                self.get_logger().warning,
-                servers=functools.partial(self.count_services, client.srv_name),
-            )
-            for name, client in clients.items()
-        }
+        self._callers = self._service_callers(group)
         self._episode_pub = self.create_publisher(EpisodeEvent, "cell/episode", CELL_STREAM)
         self._sample_pubs = {
             m: self.create_publisher(Sample, m.sample_topic, CELL_STREAM) for m in MODALITIES
@@ -126,6 +113,23 @@ class OrchestratorNode(Node):
                 Trigger, "orchestrator/start_episode", self._on_start_episode, qos_profile=SERVICES,
                 callback_group=group,
             )
+
+    def _service_callers(self, group: ReentrantCallbackGroup) -> dict[str, RetryingCaller]:
+        """One retrying caller per service an episode calls (``SERVICE_TYPES``)."""
+        clients = {name: self.create_client(srv_type, name, qos_profile=SERVICES, callback_group=group)
+                   for name, srv_type in SERVICE_TYPES.items()}
+        return {
+            name: RetryingCaller(
+                name,
+                client,
+                self.config.retry_policy,
+                self._spinning.wait_for,
+                self.runner.aborting,
+                self.get_logger().warning,
+                servers=functools.partial(self.count_services, client.srv_name),
+            )
+            for name, client in clients.items()
+        }
 
     def run(self) -> int:
         """Run every episode; return the process exit code."""
