@@ -7,11 +7,13 @@
     torchrun --standalone --nproc_per_node=2 scripts/pretrain.py ...    # DistributedDataParallel
 
 The pool's merged bag comes from ``scripts/collect.py --object-set <pool> --merge``. The prior
-is written to models/priors/<pool>-<key>/ (the key covers the bag and the settings): one
-torchvision state dict per modality (<modality>-<backbone>.pt) and prior.json. The main job
+is written to models/priors/<pool>-<key>/ (the key covers the bag, so its world, and the
+settings): one torchvision state dict per modality (<modality>-<backbone>.pt) and prior.json
+(the pool, the settings, the world digest, each modality's input format). The main job
 (run_cell.py) and the study (run_study.py) start their networks from the default prior (pool1k,
-default settings) when it exists; train.py takes any prior with --init-weights. An existing
-prior is kept; delete its folder to pretrain it again. Under torchrun every process trains on its
+default settings) when it exists, preferring one built in this world and using one built in
+another with a warning; train.py takes any prior with --init-weights. An existing prior is kept;
+delete its folder to pretrain it again. Under torchrun every process trains on its
 share of the samples (gloo backend, CPU or GPU) and rank 0 writes.
 """
 

@@ -85,7 +85,7 @@ def get_args_parser() -> argparse.ArgumentParser:
     job.add_argument("--retrain", action="store_true", help="train new models even if matching ones exist")
     job.add_argument("--prior", default="auto",
                      help="initial weights of the networks: a prior folder (scripts/pretrain.py), auto "
-                          "(the default prior under --models-dir if built for this world) or none (scratch)")
+                          "(the default prior under --models-dir, built in any world) or none (scratch)")
     job.add_argument("--models", type=Path, default=None, metavar="DIR",
                      help="--replay: the models folder to classify with (default: the newest under "
                           "--models-dir)")
@@ -154,12 +154,24 @@ def job_config(args: argparse.Namespace) -> JobConfig:
 
 
 def job_prior(args: argparse.Namespace) -> Path | None:
-    """Return the prior folder the main job's networks start from (None: scratch)."""
-    from vamat_lab.pools import default_prior
+    """Return the prior folder the main job's networks start from (None: scratch).
+
+    A prior built in another world is used with a warning; one that lacks a modality or was
+    pretrained on other inputs than ``--input-size`` ends the run here, before any episode.
+    """
+    from vamat_cell import launcher
+    from vamat_classify.core.priors import PriorError
+    from vamat_lab.pools import checked_prior, default_prior
 
     if args.prior == "none":
         return None
-    return default_prior(args.models_dir) if args.prior == "auto" else Path(args.prior)
+    try:
+        if args.prior == "auto":
+            return default_prior(args.models_dir, input_size=args.input_size)
+        return checked_prior(Path(args.prior), args.input_size)
+    except PriorError as error:
+        print(f"run_cell.py: error: {error}", file=sys.stderr)
+        raise SystemExit(launcher.EXIT_BAD_INPUT) from None
 
 
 if __name__ == "__main__":

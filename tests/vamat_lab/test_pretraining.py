@@ -16,9 +16,11 @@ from pretrain import main as pretrain_main
 
 from vamat_classify.core.dataset import DatasetError, ModalityDataset
 from vamat_classify.core.models import MaterialNet, ModelError
+from vamat_classify.core.preprocess import PreprocessConfig
 from vamat_classify.core.priors import (
     PRIOR_INFO,
     PriorError,
+    fit_prior,
     initialisation_name,
     prior_weights,
     weights_file,
@@ -125,6 +127,10 @@ def test_pretraining_writes_a_prior_that_the_training_loads(
     info = json.loads((prior / PRIOR_INFO).read_text())
     assert set(info["modalities"]) == {"vision", "audio"}
     assert info["modalities"]["vision"]["categories"] == sorted(CATEGORIES)
+    assert info["modalities"]["audio"]["preprocessing"] == PreprocessConfig.for_size("audio", "64").as_dict()
+    assert fit_prior(prior, input_size="64", modalities=("vision", "audio")) == info
+    with pytest.raises(PriorError, match="pretrained on other vision inputs"):
+        fit_prior(prior, input_size="cpu", modalities=("vision",))
     weights = prior_weights(prior, "vision", "resnet18")
     state = torch.load(weights, weights_only=True)
     assert not any(key.startswith("fc.") for key in state)

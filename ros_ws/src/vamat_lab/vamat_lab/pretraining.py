@@ -4,7 +4,8 @@ No ImageNet weights can be downloaded here, so vamat builds its own analogue: a 
 modality learns the household *category* of the pool's objects (cup, pan, board, ...) from the
 pool's bags, never their material. Its backbone, without the category head, is saved as a
 torchvision state dict, the format ``--init-weights`` (and ImageNet weights) come in, in a prior
-folder ``<pool>-<key>/`` beside ``prior.json`` (what it learnt from, how, how long).
+folder ``<pool>-<key>/`` beside ``prior.json`` (what it learnt from and in which world, how, on
+which inputs, how long). A prior fits any world its inputs fit (``core.priors.fit_prior``).
 
 Run as one process or under ``torchrun`` (DistributedDataParallel over the gloo backend, each
 process on its shard of the samples; only rank 0 writes).
@@ -71,6 +72,7 @@ class ModalityPrior:
     epoch_s: list[float] = field(default_factory=list)
     val_accuracy: list[float] = field(default_factory=list)
     chance: float = 0.0  # the validation accuracy of always answering the commonest category
+    preprocessing: dict = field(default_factory=dict)  # the inputs it learnt on (PreprocessConfig.as_dict)
 
 
 def category_labels(data: ModalityDataset) -> tuple[np.ndarray, list[str]]:
@@ -107,6 +109,15 @@ def validation_objects(objects: Sequence[str], share: float, seed: int) -> set[s
     return {ordered[i] for i in picked}
 
 
+def split_rows(data: ModalityDataset, settings: PretrainSettings) -> dict[str, list[int]]:
+    """Return the rows of the training and of the validation objects (``validation_objects``)."""
+    val = validation_objects(data.object_ids, settings.val_share, settings.seed)
+    return {
+        "train": [i for i in range(len(data)) if data.object_ids[i] not in val],
+        "val": [i for i in range(len(data)) if data.object_ids[i] in val],
+    }
+
+
 def rank() -> int:
     return dist.get_rank() if dist.is_initialized() else 0
 
@@ -115,11 +126,7 @@ def pretrain_modality(data: ModalityDataset, settings: PretrainSettings, folder:
     """Pretrain one modality's backbone on categories; rank 0 saves its state dict into ``folder``."""
     data = thin(data, settings.samples_per_object)
     labels, names = category_labels(data)
-    val = validation_objects(data.object_ids, settings.val_share, settings.seed)
-    rows = {
-        "train": [i for i in range(len(data)) if data.object_ids[i] not in val],
-        "val": [i for i in range(len(data)) if data.object_ids[i] in val],
-    }
+    rows = split_rows(data, settings)
     config = replace(
         recipe(
             data.modality,
@@ -151,6 +158,7 @@ def pretrain_modality(data: ModalityDataset, settings: PretrainSettings, folder:
         prior_weights(folder, data.modality, config.backbone),
         names,
         {"train": len(train), "val": len(val_data)},
+        preprocessing=preprocess.as_dict(),
     )
     val_counts = np.bincount(labels[rows["val"]], minlength=len(names))
     prior.chance = float(val_counts.max() / max(val_counts.sum(), 1))
@@ -178,7 +186,9 @@ def build_prior(
 ) -> dict:
     """Pretrain every modality of ``settings`` into ``folder``; write and return ``prior.json``.
 
-    ``source`` says what the pool is (its name, bags, world digest); it is stored as given.
+    ``source`` says what the pool is (its name, bags, the digest of the world they were recorded
+    in: ``vamat_lab.pools.pool_source``); it is stored as given. Each modality's entry records its
+    preprocessing, the input format networks that start from the prior must take.
     """
     settings.validate()
     info: dict = {
