@@ -1,9 +1,12 @@
 """Write the readable report of a cell run: decisions, accuracy, confusion matrices, saliency.
 
 Everything comes from the run's bag (and the models' own metrics), so a report can be rebuilt
-from a recording at any time. The saliency overlay of an episode is the first image the
-attention node published on ``attention/saliency`` between the episode's START and END; the
-chosen points are its ``attention/interest_points``.
+from a recording at any time. Beside the accuracy per strategy it gives the recall of every true
+material per decision source (the fusion and each modality's majority vote) with each source's
+commonest answer, so a classifier that answers one material whatever it senses shows at a glance.
+The saliency overlay of an episode is the first image the attention node published on
+``attention/saliency`` between the episode's START and END; the chosen points are its
+``attention/interest_points``.
 """
 
 from __future__ import annotations
@@ -22,7 +25,15 @@ import numpy as np  # noqa: E402
 from vamat_bag.dataset import bag_sample_digests  # noqa: E402
 from vamat_bag.reader import BagReader  # noqa: E402
 from vamat_common.vocabulary import MODALITIES  # noqa: E402
-from vamat_lab.run_results import EPISODE_TYPE, EpisodeResult, accuracy_by_strategy, format_table  # noqa: E402
+from vamat_lab.run_results import (  # noqa: E402
+    EPISODE_TYPE,
+    SOURCES,
+    EpisodeResult,
+    RecallTable,
+    accuracy_by_strategy,
+    format_table,
+    recall_by_material,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -51,7 +62,7 @@ def write_report(
     for strategy, fused in accuracy_by_strategy(results).items():
         per_modality = [str(accuracy_by_strategy(results, m)[strategy]) for m in MODALITIES]
         lines.append(f"| {strategy} | {fused} | " + " | ".join(per_modality) + " |")
-    lines += ["", "## Confusion matrices", ""]
+    lines += ["", *recall_lines(recall_by_material(results)), "", "## Confusion matrices", ""]
     for figure in confusion_figures(results, out_dir):
         lines.append(f"![{figure.stem}]({figure.name})")
     lines += ["", "## Decisions", "", "```", format_table(results), "```", "", "## Where the cell looked", ""]
@@ -63,6 +74,26 @@ def write_report(
     # what the run sensed, per modality and strategy: two machines compare these
     (out_dir / "metrics.json").write_text(json.dumps({"sample_digests": bag_sample_digests(bag)}, indent=1))
     return report
+
+
+def recall_lines(table: RecallTable) -> list[str]:
+    """Render the recall per true material and source as a Markdown section (every strategy pooled)."""
+    lines = [
+        "## Recall per material (held-out objects, every strategy)",
+        "",
+        "Per true material: the episodes each source named it in, of all its ended episodes (one the "
+        "source left unanswered is missed). Last row: each source's commonest answer and its share of "
+        "all its answers; near 100 % the classifier answers one material whatever it senses.",
+        "",
+        "| true material | episodes | " + " | ".join(SOURCES) + " |",
+        "|---|---|" + "---|" * len(SOURCES),
+    ]
+    for material in table.materials:
+        episodes = table.recall[SOURCES[0]][material].total
+        cells = [str(episodes), *(str(table.recall[source][material]) for source in SOURCES)]
+        lines.append(f"| {material} | " + " | ".join(cells) + " |")
+    lines.append("| commonest answer | | " + " | ".join(str(table.commonest[s]) for s in SOURCES) + " |")
+    return lines
 
 
 def confusion_figures(results: Sequence[EpisodeResult], out_dir: Path) -> list[Path]:

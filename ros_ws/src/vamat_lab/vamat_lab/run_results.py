@@ -20,6 +20,8 @@ from vamat_common.vocabulary import MODALITIES, EpisodeEventKind, Outcome
 EPISODE_TYPE = "vamat_msgs/msg/EpisodeEvent"
 DECISION_TYPE = "vamat_msgs/msg/MaterialDecision"
 LABEL_TYPE = "vamat_msgs/msg/MaterialLabel"
+FUSION = "fusion"  # the fused decision, beside the modalities' own (their majority votes)
+SOURCES = (FUSION, *MODALITIES)  # every decision a run report breaks down
 
 
 @dataclass(frozen=True)
@@ -38,9 +40,13 @@ class EpisodeResult:
     cost_s: float = 0.0  # robot time of its probes (the orchestrator's costs)
     stop_reason: str = ""  # plan (every planned sample), confident, budget or exhausted
 
+    def prediction(self, modality: str | None = None) -> str | None:
+        """The fused decision (``modality`` None or ``FUSION``) or one modality's majority vote."""
+        return self.predicted if modality in (None, FUSION) else self.modality_predictions.get(modality)
+
     def correct(self, modality: str | None = None) -> bool | None:
         """Whether the fused (or one modality's) prediction is the truth; None when either is unknown."""
-        predicted = self.predicted if modality is None else self.modality_predictions.get(modality)
+        predicted = self.prediction(modality)
         if self.truth is None or predicted is None:
             return None
         return predicted == self.truth
@@ -63,6 +69,77 @@ class Accuracy:
             return f"no decision ({self.ended} episodes)"
         undecided = f", {self.ended - self.decided} undecided" if self.ended > self.decided else ""
         return f"{self.correct}/{self.decided} ({100 * self.fraction:.1f} %){undecided}"
+
+
+@dataclass(frozen=True)
+class Recall:
+    """How often one decision source named one true material, over that material's ended episodes."""
+
+    correct: int
+    total: int  # ended episodes of the material; one the source left unanswered counts as missed
+    answered: int  # of those, the episodes the source answered
+
+    @property
+    def fraction(self) -> float | None:
+        return self.correct / self.total if self.total else None
+
+    def __str__(self) -> str:
+        if not self.total:
+            return "-"
+        unanswered = f", {self.total - self.answered} unanswered" if self.answered < self.total else ""
+        return f"{self.correct}/{self.total} ({100 * self.fraction:.1f} %){unanswered}"
+
+
+@dataclass(frozen=True)
+class Commonest:
+    """A source's most frequent answer (ties: the first by name) and its share of all its answers."""
+
+    answer: str | None
+    count: int
+    answered: int
+
+    @property
+    def share(self) -> float | None:
+        return self.count / self.answered if self.answered else None
+
+    def __str__(self) -> str:
+        if not self.answered:
+            return "-"
+        return f"{self.answer} {self.count}/{self.answered} ({100 * self.share:.1f} %)"
+
+
+@dataclass(frozen=True)
+class RecallTable:
+    """Recall per true material and decision source: a classifier that answers one material shows."""
+
+    materials: tuple[str, ...]  # the true materials of the counted episodes, sorted
+    recall: dict[str, dict[str, Recall]]  # source (``SOURCES``) -> true material -> its recall
+    commonest: dict[str, Commonest]  # source -> its most frequent answer
+
+
+def recall_by_material(results: Iterable[EpisodeResult], strategy: str | None = None) -> RecallTable:
+    """Count, per true material and source, the ended episodes of known truth it named right.
+
+    As :func:`accuracy_by_strategy`, aborted and unstarted episodes are left out; ``strategy``
+    None pools every strategy.
+    """
+    counted = [r for r in results if r.truth is not None and r.outcome in (Outcome.DECIDED, Outcome.UNDECIDED)
+               and strategy in (None, r.strategy)]
+    materials = tuple(sorted({r.truth for r in counted}))
+    recall: dict[str, dict[str, Recall]] = {}
+    commonest: dict[str, Commonest] = {}
+    for source in SOURCES:
+        answers = [(r.truth, r.prediction(source)) for r in counted]
+        recall[source] = {
+            material: Recall(sum(t == material and p == material for t, p in answers),
+                             sum(t == material for t, _ in answers),
+                             sum(t == material and p is not None for t, p in answers))
+            for material in materials
+        }
+        given = Counter(p for _, p in answers if p is not None)
+        answer, count = min(given.items(), key=lambda item: (-item[1], item[0]), default=(None, 0))
+        commonest[source] = Commonest(answer, count, sum(given.values()))
+    return RecallTable(materials, recall, commonest)
 
 
 def ground_truth(bags: Iterable[Path]) -> dict[str, str]:
