@@ -128,17 +128,19 @@ class Preprocessor:
     AUDIO_DB_OFFSET = -50.0
     AUDIO_DB_SCALE = 25.0
 
-    def __init__(self, config: PreprocessConfig, *, augment: bool = False) -> None:
+    def __init__(self, config: PreprocessConfig, *, augment: bool = False, photometric: bool = True) -> None:
+        """``augment``: flips and rotations of images, masks of the log-Mel; ``photometric``: with
+        it, vision also gets the paper's colour jitter, blur and grey images."""
         self.config = config.validate()
         self.augment = augment
         self._resize = v2.Compose([v2.Resize(config.resize_px, antialias=True),
                                    v2.CenterCrop(config.crop_px)])
         self._normalize = v2.Normalize(list(config.mean), list(config.std))
-        self._vision_augment = v2.Compose([
-            v2.RandomHorizontalFlip(), v2.RandomVerticalFlip(), v2.RandomRotation(15),
-            v2.ColorJitter(brightness=0.2, contrast=0.2, saturation=0.2, hue=0.05),
-            v2.GaussianBlur(kernel_size=3), v2.RandomGrayscale(p=0.1),
-        ])
+        geometric = [v2.RandomHorizontalFlip(), v2.RandomVerticalFlip(), v2.RandomRotation(15)]
+        colour = [v2.ColorJitter(brightness=0.2, contrast=0.2, saturation=0.2, hue=0.05),
+                  v2.GaussianBlur(kernel_size=3), v2.RandomGrayscale(p=0.1)]
+        self._image_augment = v2.Compose([*geometric, *(colour if config.modality == "vision" and photometric
+                                                         else [])])
 
     def prepare(self, raw: np.ndarray, sample_rate_hz: int = 0) -> torch.Tensor:
         """Return the deterministic part: a CxHxW uint8 crop, or a 1xMxT log-Mel in dB."""
@@ -157,8 +159,8 @@ class Preprocessor:
             x = (prepared - self.AUDIO_DB_OFFSET) / self.AUDIO_DB_SCALE
             return self._mask(x) if self.augment else x
         x = prepared
-        if self.augment and self.config.modality == "vision":
-            x = self._vision_augment(x)
+        if self.augment:
+            x = self._image_augment(x)
         return self._normalize(x.to(torch.float32) / 255.0)
 
     def __call__(self, raw: np.ndarray, sample_rate_hz: int = 0) -> torch.Tensor:

@@ -3,8 +3,11 @@
 Recipes (section 3.3 of the paper): vision Adam 1e-4 (betas 0.9/0.999, eps 1e-8, no weight
 decay) with StepLR 7/0.1 and augmentation; touch SGD 1e-3 momentum 0.9, StepLR 7/0.1, a
 weighted random sampler and early stopping; audio time and frequency masking. The paper names no
-optimiser for audio: it uses the vision one. Early stopping watches the validation loss, of
-validation objects (never the test objects).
+optimiser for audio: it uses the vision one. Those are fine-tuning recipes for ImageNet weights;
+``tuned_recipe`` is one for networks that start from scratch: AdamW 1e-3 with weight decay, a
+one-cycle schedule, label smoothing, early stopping, and only geometric augmentation (colour
+jitter and grey images would blur the colour that tells materials apart). Early stopping
+watches the validation loss, of validation objects (never the test objects).
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ import logging
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, replace
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -25,6 +29,7 @@ from torch.utils.data import DataLoader, Dataset, DistributedSampler, WeightedRa
 from vamat_classify.core.dataset import DatasetError, ModalityDataset
 from vamat_classify.core.models import BACKBONES
 from vamat_classify.core.preprocess import Preprocessor
+from vamat_classify.tensor_cache import prepared_inputs
 from vamat_common.vocabulary import MODALITIES
 
 LOGGER = logging.getLogger(__name__)
@@ -38,17 +43,22 @@ class TrainConfig:
     backbone: str = "resnet18"
     epochs: int = 20
     batch_size: int = 16
-    optimizer: str = "adam"  # "adam" or "sgd"
+    optimizer: str = "adam"  # "adam", "adamw" or "sgd"
     lr: float = 1e-4
     momentum: float = 0.9  # sgd only
     betas: tuple[float, float] = (0.9, 0.999)  # adam only
     eps: float = 1e-8  # adam only
     weight_decay: float = 0.0
+    schedule: str = "step"  # "step" (StepLR) or "onecycle" (OneCycleLR peaking at lr)
     step_size: int = 7  # StepLR: epochs between decays
     gamma: float = 0.1  # StepLR: decay factor
-    augment: bool = True  # vision: flips, rotation, jitter, blur, grey; audio: masks; touch: none
+    label_smoothing: float = 0.0
+    augment: bool = True  # vision and touch: flips, rotation; audio: masks
+    photometric: bool = True  # with augment, vision also: colour jitter, blur, grey (the paper's)
+    freeze_backbone: bool = False  # train the head only (a prior's features with a linear head)
     weighted_sampler: bool = False  # draw training samples inversely to their class frequency
     early_stopping_patience: int = 0  # epochs without a better validation loss before stopping; 0: off
+    keep_best: bool = True  # end with the best validation loss's weights; False: the last epoch's
     seed: int = 0
 
     def validate(self) -> TrainConfig:
@@ -56,8 +66,12 @@ class TrainConfig:
             raise DatasetError(f"unknown modality {self.modality!r}; known: {list(MODALITIES)}")
         if self.backbone not in BACKBONES:
             raise DatasetError(f"unknown backbone {self.backbone!r}; known: {list(BACKBONES)}")
-        if self.optimizer not in ("adam", "sgd"):
-            raise DatasetError(f"unknown optimizer {self.optimizer!r}; known: ['adam', 'sgd']")
+        if self.optimizer not in OPTIMIZERS:
+            raise DatasetError(f"unknown optimizer {self.optimizer!r}; known: {list(OPTIMIZERS)}")
+        if self.schedule not in SCHEDULES:
+            raise DatasetError(f"unknown schedule {self.schedule!r}; known: {list(SCHEDULES)}")
+        if not 0.0 <= self.label_smoothing < 1.0:
+            raise DatasetError(f"label_smoothing must be in [0, 1), got {self.label_smoothing}")
         if self.epochs < 1 or self.batch_size < 1 or self.lr <= 0 or self.step_size < 1:
             raise DatasetError("epochs, batch_size, lr and step_size must be positive")
         return self
@@ -66,6 +80,10 @@ class TrainConfig:
         values = asdict(self)
         values["betas"] = list(self.betas)
         return values
+
+
+OPTIMIZERS = ("adam", "adamw", "sgd")
+SCHEDULES = ("step", "onecycle")
 
 
 def recipe(modality: str, **overrides: object) -> TrainConfig:
@@ -81,14 +99,31 @@ def recipe(modality: str, **overrides: object) -> TrainConfig:
     return replace(base[modality], **overrides).validate()
 
 
+def tuned_recipe(modality: str, **overrides: object) -> TrainConfig:
+    """Return the from-scratch recipe for a modality, with ``overrides`` applied.
+
+    The same for every modality but for the input: geometric augmentation of images, masks of
+    the log-Mel, and the weighted sampler for touch, whose materials are unevenly pressed. The
+    one-cycle schedule runs its course and the last weights are kept: it ends at its lowest
+    rate, and its early epochs, at a low rate near the initial weights, would win a comparison
+    of validation losses that stops early.
+    """
+    base = TrainConfig(modality, epochs=12, optimizer="adamw", lr=1e-3, weight_decay=0.05,
+                       schedule="onecycle", label_smoothing=0.1, augment=True, photometric=False,
+                       weighted_sampler=modality == "touch", keep_best=False)
+    return replace(base, **overrides).validate()
+
+
 class PreparedDataset(Dataset):
-    """Samples prepared once (crop or log-Mel), finished (augmented, normalised) per draw."""
+    """Samples prepared once (crop or log-Mel), finished (augmented, normalised) per draw.
+
+    With ``cache_dir`` the prepared samples are kept on disk by content (``tensor_cache``).
+    """
 
     def __init__(self, data: ModalityDataset, preprocessor: Preprocessor,
-                 labels: np.ndarray | None = None) -> None:
+                 labels: np.ndarray | None = None, cache_dir: Path | None = None) -> None:
         self.preprocessor = preprocessor
-        self.inputs = [preprocessor.prepare(x, rate) for x, rate in
-                       zip(data.inputs, data.sample_rates_hz, strict=True)]
+        self.inputs = prepared_inputs(data, preprocessor, cache_dir)
         self.labels = torch.from_numpy(data.labels if labels is None else labels)  # default: the materials
 
     def __len__(self) -> int:
@@ -147,25 +182,60 @@ def make_loader(dataset: PreparedDataset, config: TrainConfig, generator: torch.
 
 
 def make_optimizer(model: nn.Module, config: TrainConfig) -> torch.optim.Optimizer:
+    """The config's optimiser over the parameters that train (the head only when the backbone is frozen)."""
+    parameters = [p for p in model.parameters() if p.requires_grad]
     if config.optimizer == "sgd":
-        return torch.optim.SGD(model.parameters(), lr=config.lr, momentum=config.momentum,
+        return torch.optim.SGD(parameters, lr=config.lr, momentum=config.momentum,
                                weight_decay=config.weight_decay)
-    return torch.optim.Adam(model.parameters(), lr=config.lr, betas=config.betas, eps=config.eps,
-                            weight_decay=config.weight_decay)
+    adam = torch.optim.AdamW if config.optimizer == "adamw" else torch.optim.Adam
+    return adam(parameters, lr=config.lr, betas=config.betas, eps=config.eps,
+                weight_decay=config.weight_decay)
+
+
+def make_scheduler(optimizer: torch.optim.Optimizer, config: TrainConfig,
+                   steps_per_epoch: int) -> tuple[torch.optim.lr_scheduler.LRScheduler, bool]:
+    """Return the schedule and whether it steps per batch (one-cycle) rather than per epoch."""
+    if config.schedule == "onecycle":
+        return torch.optim.lr_scheduler.OneCycleLR(optimizer, max_lr=config.lr, epochs=config.epochs,
+                                                   steps_per_epoch=max(steps_per_epoch, 1)), True
+    return torch.optim.lr_scheduler.StepLR(optimizer, step_size=config.step_size, gamma=config.gamma), False
+
+
+def freeze_backbone(model: nn.Module) -> None:
+    """Keep a backbone's weights and batch-norm statistics as they are; only the head learns."""
+    backbone = getattr(model, "backbone", None)
+    if backbone is None:
+        raise DatasetError("freeze_backbone needs a model with a backbone")
+    for parameter in backbone.parameters():
+        parameter.requires_grad_(False)
+
+
+def channels_last(x: torch.Tensor, device: str) -> torch.Tensor:
+    """Move a batch to ``device`` in the memory format oneDNN's CPU convolutions are fastest in."""
+    return x.to(device, memory_format=torch.channels_last) if x.dim() == 4 else x.to(device)
 
 
 def train_one_epoch(model: nn.Module, criterion: nn.Module, optimizer: torch.optim.Optimizer,
-                    loader: DataLoader, device: str) -> tuple[float, float]:
-    """Run one pass over ``loader``; return (mean loss, accuracy), over every process when distributed."""
+                    loader: DataLoader, device: str, *, frozen_backbone: bool = False,
+                    batch_scheduler: torch.optim.lr_scheduler.LRScheduler | None = None,
+                    ) -> tuple[float, float]:
+    """Run one pass over ``loader``; return (mean loss, accuracy), over every process when distributed.
+
+    A frozen backbone stays in eval mode, so its batch-norm statistics are not updated either.
+    """
     model.train()
+    if frozen_backbone:
+        getattr(model, "module", model).backbone.eval()
     total_loss, correct, seen = 0.0, 0, 0
     for x, y in loader:
-        x, y = x.to(device), y.to(device)
+        x, y = channels_last(x, device), y.to(device)
         optimizer.zero_grad()
         logits = model(x)
         loss = criterion(logits, y)
         loss.backward()
         optimizer.step()
+        if batch_scheduler is not None:
+            batch_scheduler.step()
         total_loss += loss.item() * len(y)
         correct += int((logits.argmax(1) == y).sum())
         seen += len(y)
@@ -182,7 +252,7 @@ def evaluate(model: nn.Module, criterion: nn.Module, loader: DataLoader, device:
     total_loss, correct, seen = 0.0, 0, 0
     with torch.no_grad():
         for x, y in loader:
-            x, y = x.to(device), y.to(device)
+            x, y = channels_last(x, device), y.to(device)
             logits = model(x)
             total_loss += criterion(logits, y).item() * len(y)
             correct += int((logits.argmax(1) == y).sum())
@@ -197,22 +267,25 @@ def fit(model: nn.Module, train_data: PreparedDataset, val_data: PreparedDataset
         on_epoch: Callable[[EpochStats], None] | None = None) -> TrainResult:
     """Train ``model`` in place under ``config``; keep the weights of the best validation loss.
 
-    Without validation samples the last epoch's weights are kept. In a ``torch.distributed``
-    process group (``torchrun``) the model trains as DistributedDataParallel, each process on
-    its shard of the training samples; every process validates on all validation samples, so
-    all keep the same weights.
+    Without validation samples, or with ``keep_best`` off, the last epoch's weights are kept.
+    In a ``torch.distributed`` process group (``torchrun``) the model trains as
+    DistributedDataParallel, each process on its shard of the training samples; every process
+    validates on all validation samples, so all keep the same weights.
     """
     config.validate()
     if not len(train_data):
         raise DatasetError("no training samples")
     with deterministic(config.seed) as generator:
-        model.to(device)
+        model.to(device, memory_format=torch.channels_last)
+        if config.freeze_backbone:
+            freeze_backbone(model)
         distributed = dist.is_initialized()
         trained = DistributedDataParallel(model) if distributed else model
-        criterion = nn.CrossEntropyLoss()
+        criterion = nn.CrossEntropyLoss(label_smoothing=config.label_smoothing)
+        val_criterion = nn.CrossEntropyLoss()  # early stopping compares plain validation losses
         optimizer = make_optimizer(model, config)
-        scheduler = torch.optim.lr_scheduler.StepLR(optimizer, step_size=config.step_size, gamma=config.gamma)
         train_loader = make_loader(train_data, config, generator, train=True, distributed=distributed)
+        scheduler, per_batch = make_scheduler(optimizer, config, len(train_loader))
         val_loader = make_loader(val_data, config, generator, train=False) if val_data else None
         history: list[EpochStats] = []
         best_loss, best_epoch, best_state, stale = float("inf"), 0, None, 0
@@ -222,9 +295,12 @@ def fit(model: nn.Module, train_data: PreparedDataset, val_data: PreparedDataset
             lr = optimizer.param_groups[0]["lr"]
             if isinstance(train_loader.sampler, DistributedSampler):
                 train_loader.sampler.set_epoch(epoch)
-            train_loss, train_acc = train_one_epoch(trained, criterion, optimizer, train_loader, device)
-            scheduler.step()
-            val_loss, val_acc = (evaluate(model, criterion, val_loader, device) if val_loader
+            train_loss, train_acc = train_one_epoch(trained, criterion, optimizer, train_loader, device,
+                                                    frozen_backbone=config.freeze_backbone,
+                                                    batch_scheduler=scheduler if per_batch else None)
+            if not per_batch:
+                scheduler.step()
+            val_loss, val_acc = (evaluate(model, val_criterion, val_loader, device) if val_loader
                                  else (float("nan"), float("nan")))
             stats = EpochStats(epoch, train_loss, train_acc, val_loss, val_acc, lr, time.perf_counter() - t0)
             history.append(stats)
@@ -238,7 +314,7 @@ def fit(model: nn.Module, train_data: PreparedDataset, val_data: PreparedDataset
                 if config.early_stopping_patience and stale >= config.early_stopping_patience:
                     LOGGER.info("early stop after epoch %d (best %d)", epoch, best_epoch)
                     break
-        if best_state is not None:
+        if best_state is not None and config.keep_best:
             model.load_state_dict(best_state)
         else:
             best_epoch = history[-1].epoch
