@@ -94,12 +94,16 @@ def tables(results: list, strategies: list[str]) -> str:
 
 def describe(path: Path, payload: dict) -> str:
     """One report line per checkpoint: what it is, what it trained on, how it started."""
+    from vamat_classify.core.recognisers import recogniser_name
+
     config, test_objects = payload["config"], len(payload["split"]["test_objects"])
     if payload["kind"] == "fusion":
         return (f"- {path}: fusion MLP over {', '.join(payload['modalities'])} embeddings, trained on "
                 f"{config['strategy']} samples of training objects, {test_objects} test objects")
-    return (f"- {path}: {config['model_id']}, {payload['backbone']} trained from "
-            f"{config['initialisation']} on {config['strategy']} samples, {test_objects} test objects")
+    start = config.get("initialisation") or config.get("network", {}).get("initialisation", "")
+    started = f" from {start}" if start else ""
+    return (f"- {path}: {config['model_id']}, {recogniser_name(payload)} trained{started} "
+            f"on {config['strategy']} samples, {test_objects} test objects")
 
 
 def checkpoint_paths(args: argparse.Namespace) -> list[Path]:

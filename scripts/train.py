@@ -68,14 +68,18 @@ def get_args_parser() -> argparse.ArgumentParser:
 
 
 def add_recipe_arguments(parser: argparse.ArgumentParser) -> None:
-    """How the networks train: epochs, batches, seed, split, initial weights, fusion."""
+    """How the recognisers train: candidates, epochs, batches, seed, split, initial weights, fusion."""
     from vamat_classify import model_store
+    from vamat_classify.core.recognisers import KINDS
+    from vamat_classify.training_run import JOB_CANDIDATES
 
     parser.add_argument("--epochs", type=int, default=model_store.DEFAULT_EPOCHS,
-                        help="maximum epochs per modality")
+                        help="epochs of the paper recipe; the most epochs of the tuned one")
     parser.add_argument("--batch-size", type=int, default=model_store.DEFAULT_BATCH_SIZE,
                         help="samples per batch")
-    parser.add_argument("--lr", type=float, default=None, help="override the recipe's learning rate")
+    parser.add_argument("--kinds", type=kind_list, default=JOB_CANDIDATES,
+                        help=f"comma-separated candidate recognisers, of {', '.join(KINDS)}; the validation "
+                        f"objects choose the one each modality ships (default: {','.join(JOB_CANDIDATES)})")
     parser.add_argument("--seed", type=int, default=0, help="seed of the split, the weights and the loaders")
     parser.add_argument("--n-splits", type=int, default=5, help="folds of the object split (test = 1 fold)")
     parser.add_argument("--fold", type=int, default=0, help="which fold tests; the next one validates")
@@ -91,6 +95,17 @@ def add_recipe_arguments(parser: argparse.ArgumentParser) -> None:
                         help="epochs of the fusion MLP")
 
 
+def kind_list(text: str) -> tuple[str, ...]:
+    """Parse ``--kinds``: known recogniser kinds, comma-separated."""
+    from vamat_classify.core.recognisers import KINDS
+
+    kinds = tuple(k for k in text.split(",") if k)
+    unknown = [k for k in kinds if k not in KINDS]
+    if unknown or not kinds:
+        raise argparse.ArgumentTypeError(f"unknown or no kinds {unknown}; known: {', '.join(KINDS)}")
+    return kinds
+
+
 def main(args: argparse.Namespace) -> dict:
     from vamat_classify import model_store
     from vamat_classify.training_run import TrainingOptions, train_models
@@ -104,7 +119,7 @@ def main(args: argparse.Namespace) -> dict:
         strategy=args.strategy,
         epochs=args.epochs,
         batch_size=args.batch_size,
-        lr=args.lr,
+        kinds=args.kinds,
         seed=args.seed,
         n_splits=args.n_splits,
         fold=args.fold,

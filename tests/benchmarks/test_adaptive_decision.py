@@ -13,7 +13,7 @@ import pytest
 from timing import best_of_ms
 
 from vamat_classify.core.adaptive import AdaptiveConfig, LikelihoodModel, decide, expected_gains, posterior
-from vamat_classify.core.classifier import MaterialClassifier
+from vamat_classify.core.classifier import MaterialClassifier, NetworkScorer
 from vamat_classify.core.models import MaterialNet
 from vamat_classify.core.preprocess import PreprocessConfig
 
@@ -35,8 +35,8 @@ def test_a_decision_against_one_vote() -> None:
         return decide(config, p, expected_gains(p, models), used, left, 12.0)
 
     preprocess = PreprocessConfig.for_size("touch", "cpu")
-    classifier = MaterialClassifier(MaterialNet("resnet18", 6, preprocess.in_channels), preprocess,
-                                    [str(k) for k in range(6)], "bench")
+    scorer = NetworkScorer(MaterialNet("resnet18", 6, preprocess.in_channels), preprocess)
+    classifier = MaterialClassifier(scorer, "touch", [str(k) for k in range(6)], "bench")
     image = rng.integers(0, 256, (240, 320, 3), dtype=np.uint8)
     decision_ms = best_of_ms(decision, 200)
     vote_ms = best_of_ms(lambda: classifier.classify(image), REPEATS)

@@ -17,7 +17,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "tests" / "vamat_classify"))
 from cell_runs import run_cell  # noqa: E402
-from classify_synth import tiny_preprocess, write_synthetic_bag  # noqa: E402
+from classify_synth import write_synthetic_bag  # noqa: E402
 from test_playback import LATCHED, RELIABLE  # noqa: E402
 
 from vamat_bag.playback import PlaybackReader, TopicSelection  # noqa: E402
@@ -34,15 +34,15 @@ def recorded(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     from vamat_classify.checkpoint import save_checkpoint
     from vamat_classify.core.dataset import object_materials, split_by_object
     from vamat_classify.core.experiment import train_classifier
-    from vamat_classify.core.training import recipe
+    from vamat_classify.core.recognisers import RecogniserSpec
     from vamat_classify.dataset_cache import read_bag
 
     folder = tmp_path_factory.mktemp("replay")
     write_synthetic_bag(folder / "written", objects_per_material=1, samples_per_modality=2, seed=4)
     vision = read_bag(folder / "written")["vision"]
     split = split_by_object(object_materials([vision]), n_splits=3, seed=0)
-    trained = train_classifier(vision, split, recipe("vision", epochs=1, batch_size=8),
-                               tiny_preprocess("vision"))
+    spec = RecogniserSpec(input_size="64", epochs=1, batch_size=8)
+    trained = train_classifier(vision, split, spec, kinds=("paper",))
     return (as_recorded(folder / "written", folder / "synthetic"),
             save_checkpoint(folder / "vision.pt", "classifier", **trained.payload))
 

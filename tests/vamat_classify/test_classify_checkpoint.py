@@ -35,7 +35,7 @@ def test_round_trip_rebuilds_the_same_classifier(saved: Path) -> None:
     assert payload["labels"] == list(MATERIALS) and payload["config"]["model_id"] == "test-model"
     classifier = MaterialClassifier.from_checkpoint(payload)
     reference = classifier_fields()["model_state"]
-    state = classifier.model.state_dict()
+    state = classifier.scorer.model.state_dict()
     assert state.keys() == reference.keys()
     assert classifier.modality == "touch" and classifier.model_id == "test-model"
 
@@ -118,9 +118,11 @@ def test_a_loaded_classifier_predicts_like_the_saved_model(tmp_path: Path) -> No
     reference.load_state_dict(fields["model_state"])
     clip = np.sin(np.arange(44100, dtype=np.float32) * 0.05) * 0.5
     prediction = classifier.classify(clip, 44100)
-    expected, embedding = reference.eval().predict(classifier.preprocessor(clip, 44100)[None])
+    expected, embedding = reference.eval().predict(classifier.scorer.preprocessor(clip, 44100)[None])
     assert np.allclose(prediction.probabilities, expected[0].numpy(), atol=1e-6)
-    assert prediction.embedding.shape == (512,) and np.allclose(prediction.embedding, embedding[0].numpy())
+    assert prediction.embedding.shape == (512,)
+    # channels-last convolutions sum in another order than the reference's: equal to float32 rounding
+    assert np.allclose(prediction.embedding, embedding[0].numpy(), atol=1e-5)
 
 
 def test_a_calibrated_classifier_divides_its_logits_by_the_temperature(tmp_path: Path) -> None:
@@ -134,3 +136,16 @@ def test_a_calibrated_classifier_divides_its_logits_by_the_temperature(tmp_path:
     raw, scaled = plain.classify(clip, 44100).probabilities, calibrated.classify(clip, 44100).probabilities
     expected = np.exp(np.log(raw) / 2.5) / np.exp(np.log(raw) / 2.5).sum()
     assert np.allclose(scaled, expected, atol=1e-5) and scaled.argmax() == raw.argmax()
+
+
+@pytest.mark.parametrize(("changes", "reason"), [
+    ({"recogniser": "oracle"}, "unknown recogniser kind 'oracle'"),
+    ({"recogniser": "features"}, "without its feature model"),
+    ({"recogniser": "features", "feature_family": "trees", "feature_state": {"mean": [0.0]}},
+     "feature_state that is not a tensor dict"),
+    ({"recogniser": "tuned", "model_state": {}}, "without network weights"),
+])
+def test_a_recogniser_without_what_its_kind_needs_is_refused(tmp_path: Path, changes: dict,
+                                                            reason: str) -> None:
+    with pytest.raises(CheckpointError, match=reason):
+        save_checkpoint(tmp_path / "never.pt", "classifier", **{**classifier_fields(), **changes})

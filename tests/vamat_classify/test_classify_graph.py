@@ -5,13 +5,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from classify_synth import synthetic_image, tiny_preprocess, write_synthetic_bag
+from classify_synth import synthetic_image, write_synthetic_bag
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from vamat_classify.checkpoint import save_checkpoint
+from vamat_classify.checkpoint import load_checkpoint, save_checkpoint
 from vamat_classify.core.dataset import object_materials, split_by_object
 from vamat_classify.core.experiment import train_classifier
-from vamat_classify.core.training import recipe
+from vamat_classify.core.recognisers import RecogniserSpec
 from vamat_classify.dataset_cache import read_bag
 from vamat_common import conversions
 from vamat_common.qos import CELL_STREAM
@@ -20,15 +20,24 @@ from vamat_msgs.msg import EpisodeEvent, MaterialDecision, MaterialVote, Sample
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
+#: Every recogniser kind that trains without a prior (the prior ones save as networks, as ``tuned``).
+KINDS = ("paper", "tuned", "features", "hybrid")
+
+
 @pytest.fixture(scope="module")
-def vision_checkpoint(tmp_path_factory: pytest.TempPathFactory) -> Path:
+def vision_checkpoints(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """A vision checkpoint of every kind, each trained alone on a synthetic bag (so it is selected)."""
     folder = tmp_path_factory.mktemp("graph")
     write_synthetic_bag(folder / "bag", objects_per_material=3, samples_per_modality=2, seed=2)
     vision = read_bag(folder / "bag")["vision"]
     split = split_by_object(object_materials([vision]), n_splits=3, seed=0)
-    config = recipe("vision", epochs=1, batch_size=8)
-    trained = train_classifier(vision, split, config, tiny_preprocess("vision"))
-    return save_checkpoint(folder / "vision.pt", "classifier", **trained.payload)
+    spec = RecogniserSpec(input_size="64", epochs=1, tuned_epochs=1, batch_size=8)
+    paths = {}
+    for kind in KINDS:
+        trained = train_classifier(vision, split, spec, kinds=(kind,))
+        assert trained.payload["recogniser"] == kind
+        paths[kind] = save_checkpoint(folder / f"vision-{kind}.pt", "classifier", **trained.payload)
+    return paths
 
 
 def wait_exit(node, timeout_s: float) -> int | None:
@@ -65,9 +74,12 @@ def test_fusion_gets_events_sent_before_it_matched_and_skips_older_ones(start_no
 
 
 @pytest.mark.graph
-def test_samples_become_votes_and_a_decision(start_node, ros_client, vision_checkpoint: Path) -> None:
-    classifier = start_node("vamat_classify", "vision_classifier",
-                            params={"checkpoint": str(vision_checkpoint)})
+@pytest.mark.parametrize("kind", KINDS)
+def test_samples_become_votes_and_a_decision(start_node, ros_client, vision_checkpoints: dict[str, Path],
+                                             kind: str) -> None:
+    """Every kind's checkpoint loads in the classifier node and votes the same way."""
+    checkpoint = vision_checkpoints[kind]
+    classifier = start_node("vamat_classify", "vision_classifier", params={"checkpoint": str(checkpoint)})
     fusion = start_node("vamat_classify", "fusion", params={"grace_s": 20.0})
     votes = ros_client.subscribe(MaterialVote, "/classify/vision/votes", QOS)
     decisions = ros_client.subscribe(MaterialDecision, "/fusion/decision", QOS)
@@ -95,7 +107,8 @@ def test_samples_become_votes_and_a_decision(start_node, ros_client, vision_chec
                         f"votes and a decision\n{classifier.log()}\n{fusion.log()}")
     assert sorted(v.sample_index for v in votes) == [0, 1, 2]
     for vote in votes:
-        assert vote.episode_id == "ep1" and vote.modality == "vision" and len(vote.embedding) == 512
+        assert vote.episode_id == "ep1" and vote.modality == "vision"
+        assert len(vote.embedding) == load_checkpoint(checkpoint)["embedding_dim"] and kind in vote.model_id
         assert np.isclose(sum(vote.probabilities), 1.0, atol=1e-4) and vote.predicted in vote.labels
     decision = decisions[0]
     assert decision.episode_id == "ep1" and decision.method == "mean_probability"

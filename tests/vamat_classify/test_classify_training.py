@@ -25,6 +25,7 @@ from vamat_classify.core.fusion import (
     train_fusion,
 )
 from vamat_classify.core.preprocess import Preprocessor
+from vamat_classify.core.recognisers import RecogniserSpec
 from vamat_classify.core.training import PreparedDataset, fit, make_loader, recipe
 from vamat_classify.dataset_cache import read_bag
 
@@ -43,20 +44,26 @@ def vision(bag: Path) -> ModalityDataset:
 
 def test_vision_beats_chance_on_unseen_objects_and_repeats(vision: ModalityDataset) -> None:
     split = split_by_object(object_materials([vision]), n_splits=3, seed=0)
-    config = recipe("vision", epochs=3, batch_size=8, lr=1e-3, seed=4)  # short: 10x the paper's lr
-    runs = [train_classifier(vision, split, config, tiny_preprocess("vision")) for _ in range(2)]
+    spec = RecogniserSpec(input_size="64", epochs=2, tuned_epochs=3, batch_size=8, seed=4)
+    runs = [train_classifier(vision, split, spec, kinds=("tuned", "features")) for _ in range(2)]
     metrics = runs[0].payload["metrics"]
+    assert set(metrics["candidates"]) == {"tuned", "features"}
+    val = {kind: c["val_accuracy"] for kind, c in metrics["candidates"].items()}
+    assert metrics["selected"] == max(val, key=lambda kind: (val[kind], kind == "tuned"))
+    assert runs[0].payload["recogniser"] == metrics["selected"]
     assert metrics["samples"]["test"] == 18
     assert metrics["test_accuracy"] >= 0.4, metrics  # chance is 1/6
     calibration = runs[0].payload["calibration"]
     assert calibration["fitted"] and calibration["val_samples"] == 18
     assert 0.05 <= calibration["temperature"] <= 20.0
+    assert calibration["object_exponent_fitted"] and 0.02 <= calibration["object_exponent"] <= 2.0
     assert np.array(calibration["val_confusion"]).shape == (6, 6)
     assert np.array(calibration["val_confusion"]).sum() == 18
     assert calibration["val_nll"][1] <= calibration["val_nll"][0] + 1e-9  # fitted to lower it
-    for first, second in zip(runs[0].history, runs[1].history, strict=True):
-        assert (first.train_loss, first.val_loss, first.val_accuracy) == (
-            second.train_loss, second.val_loss, second.val_accuracy)
+    for kind, scores in runs[0].payload["metrics"]["candidates"].items():
+        again = runs[1].payload["metrics"]["candidates"][kind]
+        assert (scores["val_accuracy"], scores["test_accuracy"]) == (
+            again["val_accuracy"], again["test_accuracy"])
     for key, value in runs[0].payload["model_state"].items():
         assert torch.equal(value, runs[1].payload["model_state"][key]), key
 

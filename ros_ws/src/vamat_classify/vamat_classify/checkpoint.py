@@ -76,6 +76,21 @@ def load_checkpoint(path: Path | str, kind: str | None = None) -> dict[str, Any]
     return payload
 
 
+def validate_recogniser(payload: dict, source: str) -> None:
+    """Refuse a classifier of an unknown recogniser kind, or one without what its kind needs."""
+    from vamat_classify.core.recognisers import KINDS
+
+    name = payload.get("recogniser", "paper")  # written before the kinds existed: a paper network
+    if name not in KINDS:
+        raise CheckpointError(f"{source} has unknown recogniser kind {name!r}; known: {list(KINDS)}")
+    form = KINDS[name].form
+    if form != "features" and not payload["model_state"]:
+        raise CheckpointError(f"{source} is a {name} recogniser without network weights")
+    has_features = bool(payload.get("feature_state")) and isinstance(payload.get("feature_family"), str)
+    if form != "network" and not has_features:
+        raise CheckpointError(f"{source} is a {name} recogniser without its feature model")
+
+
 def validate(payload: Any, source: str) -> None:
     """Refuse a payload that is not a complete vamat checkpoint of a known kind."""
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
@@ -89,7 +104,11 @@ def validate(payload: Any, source: str) -> None:
     for key, expected in {**COMMON, **REQUIRED[kind]}.items():
         if not isinstance(payload.get(key), expected):
             raise CheckpointError(f"{source} lacks field {key!r} of a {kind} checkpoint")
-    if not all(isinstance(v, torch.Tensor) for v in payload["model_state"].values()):
-        raise CheckpointError(f"{source} has a model_state that is not a tensor dict")
+    for field in ("model_state", "feature_state"):
+        state = payload.get(field, {})
+        if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
+            raise CheckpointError(f"{source} has a {field} that is not a tensor dict")
+    if kind == "classifier":
+        validate_recogniser(payload, source)
     if not payload["labels"] or not all(isinstance(label, str) for label in payload["labels"]):
         raise CheckpointError(f"{source} has no material labels")

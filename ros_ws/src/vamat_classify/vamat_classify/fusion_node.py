@@ -57,15 +57,18 @@ class FusionNode(Node):
         # grace_s may change while the node runs (on_set_parameters); the others are refused there.
         values = declare_parameters(self, parameter_table(FusionNodeConfig), read_only=False)
         self.config: FusionNodeConfig = config_from_parameters(FusionNodeConfig, values)
-        mlp, mlp_modalities, labels, likelihoods = None, (), (), {}
+        mlp, mlp_modalities, labels, likelihoods, exponents = None, (), (), {}, {}
         if self.config.fusion_checkpoint:
             payload = load_checkpoint(self.config.fusion_checkpoint, kind="fusion")
             mlp, mlp_modalities = fusion_from_payload(payload), payload["modalities"]
             labels = payload["labels"]
+            calibrations = payload.get("likelihoods", {})
             likelihoods = {m: LikelihoodModel.from_counts(np.asarray(c["val_confusion"]))
-                           for m, c in payload.get("likelihoods", {}).items() if "val_confusion" in c}
+                           for m, c in calibrations.items() if "val_confusion" in c}
+            exponents = {m: float(c["object_exponent"]) for m, c in calibrations.items()
+                         if "object_exponent" in c}
         self.fuser = EpisodeFuser(labels, grace_s=self.config.grace_s, mlp=mlp, mlp_modalities=mlp_modalities,
-                                  likelihoods=likelihoods)
+                                  likelihoods=likelihoods, exponents=exponents)
         missing = [m for m in self.config.modalities if m not in likelihoods]
         self.posterior_note = (f"no likelihood model for {missing} in the fusion checkpoint: they gain 0 bits"
                                if missing else "")

@@ -22,9 +22,8 @@ from vamat_classify.core.dataset import ObjectSplit, object_materials, split_by_
 from vamat_classify.core.experiment import train_classifier, train_fusion_payload
 from vamat_classify.core.fusion import FusionConfig
 from vamat_classify.core.plots import plot_learning_curves, write_curves_csv
-from vamat_classify.core.preprocess import PreprocessConfig
 from vamat_classify.core.priors import initialisation_name
-from vamat_classify.core.training import recipe
+from vamat_classify.core.recognisers import RecogniserSpec, kind_of
 from vamat_classify.dataset_cache import load_bags
 from vamat_classify.model_store import (
     DEFAULT_BATCH_SIZE,
@@ -39,6 +38,9 @@ from vamat_classify.model_store import (
 )
 
 LOGGER = logging.getLogger(__name__)
+#: The candidates a run trains unless told otherwise: the paper's recipe is the study's reference,
+#: which it loses to the tuned one (results/study63), so a run within the cell's budget leaves it out.
+JOB_CANDIDATES: tuple[str, ...] = ("tuned", "features", "hybrid")
 
 
 @dataclass(frozen=True)
@@ -47,12 +49,12 @@ class TrainingOptions:
 
     bags: tuple[Path, ...]  # rosbag2 MCAP bag folders of the cell
     modalities: tuple[str, ...] = ("vision", "touch", "audio")
+    kinds: tuple[str, ...] = JOB_CANDIDATES  # the candidate recognisers; the validation objects choose one
     backbone: str = "resnet18"  # resnet18, densenet121 or efficientnet_b0
     input_size: str = DEFAULT_INPUT_SIZE  # "cpu": 128 -> 112 (64 mel bands); "224": 256 -> crop 224
     strategy: str = "all"  # train on the samples of one sampling strategy only, or all
-    epochs: int = DEFAULT_EPOCHS  # maximum epochs per modality
+    epochs: int = DEFAULT_EPOCHS  # epochs of the paper's recipe; the most epochs of the tuned one
     batch_size: int = DEFAULT_BATCH_SIZE
-    lr: float | None = None  # None: the recipe's learning rate
     seed: int = 0  # seeds the split, the weights and the loaders
     n_splits: int = 5  # folds of the object split
     fold: int = 0  # the test fold; the next one validates
@@ -136,50 +138,51 @@ def train_modality(
     strategy: str | None,
     run: Path,
 ) -> dict:
-    """Train one modality's classifier with its recipe, with a progress bar; save its outputs in ``run``."""
-    overrides = {
-        "backbone": options.backbone,
-        "epochs": options.epochs,
-        "batch_size": options.batch_size,
-        "seed": options.seed,
-    } | ({"lr": options.lr} if options.lr else {})
-    config = recipe(modality, **overrides)
-    with tqdm(total=config.epochs, desc=f"{modality} {options.backbone}", unit="epoch") as bar:
+    """Train one modality's candidates with a progress bar; save the one the validation objects chose."""
+    spec = RecogniserSpec(
+        options.backbone,
+        options.input_size,
+        options.epochs,
+        options.epochs,
+        options.batch_size,
+        options.seed,
+        options.init_weights,
+        options.device,
+        options.cache_dir / "prepared",
+    )
+    kinds = [k for k in options.kinds if options.init_weights or not kind_of(k).needs_prior]
+    networks = sum(kind_of(k).form == "network" for k in kinds) + ("hybrid" in kinds and "tuned" not in kinds)
+    with tqdm(total=networks * options.epochs, desc=f"{modality} {'/'.join(kinds)}", unit="epoch") as bar:
 
-        def progress(stats) -> None:
+        def progress(kind: str, stats) -> None:
             bar.update(1)
-            bar.set_postfix(loss=f"{stats.train_loss:.3f}", val_acc=f"{stats.val_accuracy:.3f}")
+            bar.set_postfix(kind=kind, loss=f"{stats.train_loss:.3f}", val_acc=f"{stats.val_accuracy:.3f}")
 
-        trained = train_classifier(
-            data,
-            split,
-            config,
-            PreprocessConfig.for_size(modality, options.input_size),
-            init_weights=options.init_weights,
-            strategy=strategy,
-            device=options.device,
-            on_epoch=progress,
-        )
+        trained = train_classifier(data, split, spec, kinds=kinds, strategy=strategy, on_epoch=progress)
     save_checkpoint(checkpoint_path(run, modality), "classifier", **trained.payload)
+    metrics = trained.payload["metrics"]
+    curves = f", curves of {metrics['curves_of']}" if metrics["curves_of"] != metrics["selected"] else ""
     write_outputs(
-        trained.payload["metrics"],
-        f"{modality} ({options.backbone}, {options.strategy} sampling)",
+        metrics,
+        f"{modality} ({metrics['selected']}{curves}, {options.strategy} sampling)",
         model_folder(run, modality),
     )
     LOGGER.info(
-        "%s: test accuracy %s, %.1f s training",
+        "%s: selected %s (validation accuracy %s), test accuracy %s",
         modality,
-        trained.payload["metrics"].get("test_accuracy"),
-        trained.payload["metrics"]["train_time_s"],
+        metrics["selected"],
+        {k: round(c["val_accuracy"], 3) for k, c in metrics["candidates"].items()},
+        metrics.get("test_accuracy"),
     )
     return trained.payload
 
 
 def write_outputs(metrics: dict, title: str, folder: Path) -> None:
-    """Write a model's learning curves (CSV, PNG) and metrics (JSON) beside its checkpoint."""
+    """Write a model's metrics (JSON) and a network's learning curves (CSV, PNG) beside its checkpoint."""
     folder.mkdir(parents=True, exist_ok=True)
-    write_curves_csv(metrics["history"], folder / "curves.csv")
-    plot_learning_curves(metrics["history"], title, folder / "curves.png")
+    if metrics.get("history"):
+        write_curves_csv(metrics["history"], folder / "curves.csv")
+        plot_learning_curves(metrics["history"], title, folder / "curves.png")
     (folder / "metrics.json").write_text(
         json.dumps({k: v for k, v in metrics.items() if k != "history"}, indent=2)
     )

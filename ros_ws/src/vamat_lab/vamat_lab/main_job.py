@@ -78,6 +78,7 @@ class JobConfig:
             "input_size": self.input_size,
             "strategies": list(self.strategies),
             "calibrated": True,  # checkpoints carry their temperature and validation confusion
+            "recognisers": "tuned/features/hybrid, the validation objects choose",  # training_run's
             **({"prior": self.prior.name} if self.prior else {}),
         }
         return keyed_name(Path(self.object_set).stem, identity)

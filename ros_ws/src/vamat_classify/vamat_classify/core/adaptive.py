@@ -101,11 +101,17 @@ class LikelihoodModel:
         return float(max(np.nansum(np.where(joint > 0, terms, 0.0)), 0.0))
 
 
-def posterior(samples: Sequence[np.ndarray], n_labels: int) -> np.ndarray:
-    """Return the normalised product of calibrated per-sample probabilities (uniform without samples)."""
+def posterior(samples: Sequence[np.ndarray], n_labels: int,
+              exponents: Sequence[float] | None = None) -> np.ndarray:
+    """Return the normalised product of calibrated per-sample probabilities (uniform without samples).
+
+    ``exponents`` (one per sample, default 1) temper each sample: p_i ** a_i, so that an object's
+    repeated samples of one modality count as fewer (``calibration.fit_object_exponent``).
+    """
     log_p = np.zeros(n_labels, np.float64)
-    for probabilities in samples:
-        log_p += log_probabilities(probabilities)
+    weights = [1.0] * len(samples) if exponents is None else list(exponents)
+    for probabilities, weight in zip(samples, weights, strict=True):
+        log_p += weight * log_probabilities(probabilities)
     log_p -= log_p.max()
     p = np.exp(log_p)
     return p / p.sum()

@@ -18,6 +18,8 @@ from scipy.special import log_softmax
 
 #: Range of T searched (log-uniform); beyond it a fit says more about the validation set than the model.
 TEMPERATURE_RANGE = (0.05, 20.0)
+#: Range of the exponent an object's samples are combined with (``fit_object_exponent``).
+EXPONENT_RANGE = (0.02, 2.0)
 RELIABILITY_BINS = 10
 PROBABILITY_FLOOR = 1e-12
 
@@ -78,6 +80,37 @@ def fit_temperature(logits: np.ndarray, labels: np.ndarray) -> tuple[float, bool
     return float(np.exp(result.x)), True
 
 
+def object_posteriors(groups: Sequence[np.ndarray], exponent: float = 1.0) -> np.ndarray:
+    """Return each object's posterior: the tempered product softmax(a * sum_i log p_i) of its samples.
+
+    ``a`` = 1 is the product of independent samples; an object's samples share the object, so
+    their errors are not independent and a < 1 trusts n samples as fewer.
+    """
+    if not groups:
+        return np.zeros((0, 0))
+    return np.stack([apply_temperature(exponent * log_probabilities(g).sum(0), 1.0) for g in groups])
+
+
+def fit_object_exponent(groups: Sequence[np.ndarray], labels: Sequence[int]) -> tuple[float, bool]:
+    """Return (a, fitted): the exponent of ``object_posteriors`` with the lowest NLL of ``labels``.
+
+    ``groups`` holds each validation object's calibrated sample probabilities. An object with one
+    sample says nothing about how far repeated samples may be trusted and is left out; with no
+    object of two or more samples a stays 1 and ``fitted`` is False.
+    """
+    kept = [(g, y) for g, y in zip(groups, labels, strict=True) if len(g) >= 2]
+    if not kept:
+        return 1.0, False
+    objects, truth = [g for g, _ in kept], np.array([y for _, y in kept], np.int64)
+    result = minimize_scalar(
+        lambda log_a: nll(object_posteriors(objects, float(np.exp(log_a))), truth),
+        bounds=tuple(np.log(EXPONENT_RANGE)),
+        method="bounded",
+        options={"xatol": 1e-6},
+    )
+    return float(np.exp(result.x)), True
+
+
 def reliability(probabilities: np.ndarray, labels: np.ndarray, bins: int = RELIABILITY_BINS) -> Reliability:
     """Bin samples by their top probability; each bin's mean confidence against its accuracy."""
     probabilities = np.asarray(probabilities, np.float64)
@@ -90,7 +123,6 @@ def reliability(probabilities: np.ndarray, labels: np.ndarray, bins: int = RELIA
         mean_confidence = np.bincount(which, confidence, bins) / counts
         accuracy = np.bincount(which, correct.astype(np.float64), bins) / counts
     return Reliability(edges, counts, mean_confidence, accuracy)
-
 
 
 def confusion_matrix(y_true: Sequence[int], y_pred: Sequence[int], n_classes: int) -> np.ndarray:

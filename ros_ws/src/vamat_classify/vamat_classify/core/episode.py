@@ -82,17 +82,20 @@ class EpisodeFuser:
 
     ``labels``: the label order of decisions (a fusion checkpoint's); empty: the first vote's.
     ``likelihoods``: each modality's vote likelihood, for the gains of adaptive episodes (a
-    modality without one gains nothing).
+    modality without one gains nothing). ``exponents``: how far each modality's repeated samples
+    are trusted together in an adaptive episode's posterior (1, independent, without one).
     """
 
     def __init__(self, labels: Sequence[str] = (), *, grace_s: float = 5.0, mlp: FusionMLP | None = None,
                  mlp_modalities: Sequence[str] = (),
-                 likelihoods: Mapping[str, LikelihoodModel] | None = None) -> None:
+                 likelihoods: Mapping[str, LikelihoodModel] | None = None,
+                 exponents: Mapping[str, float] | None = None) -> None:
         self.labels = tuple(labels)
         self.grace_s = grace_s
         self.mlp = mlp
         self.mlp_modalities = tuple(mlp_modalities)
         self.likelihoods = dict(likelihoods or {})
+        self.exponents = dict(exponents or {})
         self._episodes: dict[str, _Episode] = {}
 
     def start(self, episode_id: str, strategy: str) -> None:
@@ -131,8 +134,8 @@ class EpisodeFuser:
         if tuple(counts.values()) == episode.posted:
             return None
         episode.posted = tuple(counts.values())
-        p = adaptive.posterior([episode.votes[m][i].probabilities for m in MODALITIES
-                                for i in range(counts[m])], len(self.labels))
+        votes = [episode.votes[m][i] for m in MODALITIES for i in range(counts[m])]
+        p = self.tempered_posterior(votes)
         gains = {**dict.fromkeys(MODALITIES, 0.0), **adaptive.expected_gains(p, self.likelihoods)}
         return Posterior(episode_id, counts, self.labels, p, gains)
 
@@ -156,13 +159,18 @@ class EpisodeFuser:
             probabilities = np.stack([v.probabilities for v in per_modality[m]])
             predictions.append(self.labels[majority_vote(probabilities.argmax(1), probabilities)])
         if episode.adaptive:
-            votes = [v.probabilities for m in modalities for v in per_modality[m]]
-            fused, method = adaptive.posterior(votes, len(self.labels)), "calibrated_product"
+            fused = self.tempered_posterior([v for m in modalities for v in per_modality[m]])
+            method = "calibrated_product"
         else:
             fused, method = self._fuse(per_modality)
         return Decision(episode_id, self.labels[int(np.argmax(fused))], self.labels, fused, modalities,
                         tuple(predictions), tuple(len(per_modality[m]) for m in modalities), method,
                         episode.stop_reason, episode.cost_s)
+
+    def tempered_posterior(self, votes: Sequence[Vote]) -> np.ndarray:
+        """The product of the votes' calibrated probabilities, each tempered by its modality's exponent."""
+        return adaptive.posterior([v.probabilities for v in votes], len(self.labels),
+                                  [self.exponents.get(v.modality, 1.0) for v in votes])
 
     def _fuse(self, per_modality: dict[str, list[Vote]]) -> tuple[np.ndarray, str]:
         if self.mlp is not None and all(m in per_modality for m in self.mlp_modalities):

@@ -19,6 +19,7 @@ from vamat_classify.core.classifier import MaterialClassifier
 from vamat_classify.core.dataset import ModalityDataset
 from vamat_classify.core.experiment import embedding_set
 from vamat_classify.core.fusion import fused_probabilities, fusion_from_payload, sample_sets
+from vamat_classify.core.recognisers import recogniser_name
 from vamat_classify.core.voting import voting_accuracy
 
 
@@ -102,7 +103,7 @@ def evaluate_classifier(classifier: MaterialClassifier, payload: dict, data: Mod
     started = time.perf_counter()
     _, probabilities = embedding_set(classifier, test)
     test_time_s = time.perf_counter() - started
-    return score(payload["modality"], payload["backbone"], strategy, classifier.labels, probabilities,
+    return score(payload["modality"], recogniser_name(payload), strategy, classifier.labels, probabilities,
                  test.labels, test.object_ids, votes, rng, n_combinations,
                  float(payload["metrics"].get("train_time_s", float("nan"))), test_time_s,
                  payload["config"].get("strategy", "all"))
@@ -120,7 +121,7 @@ def evaluate_fused(payload: dict, classifiers: dict[str, MaterialClassifier],
     if not len(features):
         return None
     probabilities = fused_probabilities(model, features)
-    backbones = sorted({classifiers[m].model.backbone_name for m in payload["modalities"]})
+    backbones = sorted({classifiers[m].kind for m in payload["modalities"]})  # the recogniser kinds
     return score("fusion", "+".join(backbones), strategy, payload["labels"], probabilities, y_true, groups,
                  votes, rng, n_combinations, float(payload["metrics"].get("train_time_s", float("nan"))),
                  time.perf_counter() - started, payload["config"].get("strategy", "all"))
