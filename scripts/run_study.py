@@ -36,6 +36,7 @@ PRESETS: dict[str, dict] = {
         "episodes_per_object": 1,
         "folds": 5,
         "epochs": 6,
+        "tuned_epochs": 12,
         "fusion_epochs": 60,
         "input_size": "cpu",
     },
@@ -44,6 +45,7 @@ PRESETS: dict[str, dict] = {
         "episodes_per_object": 1,
         "folds": 2,
         "epochs": 1,
+        "tuned_epochs": 1,
         "fusion_epochs": 5,
         "input_size": "64",
     },
@@ -114,7 +116,8 @@ def add_training_arguments(parser: argparse.ArgumentParser) -> None:
     from vamat_classify import model_store
 
     parser.add_argument("--folds", type=int, default=None, help="k of the k-fold of both protocols")
-    parser.add_argument("--epochs", type=int, default=None, help="maximum training epochs per network")
+    parser.add_argument("--epochs", type=int, default=None, help="training epochs of the paper's recipe")
+    parser.add_argument("--tuned-epochs", type=int, default=None, help="epochs of the tuned recipe")
     parser.add_argument("--fusion-epochs", type=int, default=None, help="epochs of the fusion MLP")
     parser.add_argument(
         "--input-size",
@@ -201,6 +204,7 @@ def study_settings(args: argparse.Namespace):
     return StudySettings(
         folds=args.folds,
         epochs=args.epochs,
+        tuned_epochs=args.tuned_epochs,
         input_size=args.input_size,
         backbones=tuple(b for b in args.backbones.split(",") if b),
         protocols=tuple(p for p in args.protocols.split(",") if p),
@@ -219,15 +223,19 @@ def adaptive_config(args: argparse.Namespace):
     return AdaptiveConfig(**{key: value for key, value in given.items() if value is not None})
 
 
-def resolve_prior(choice: str) -> str:
-    """Return the prior folder the study uses ("" for none), saying which."""
+def resolve_prior(choice: str, input_size: str | None = None) -> str:
+    """Return the prior folder the study uses ("" for none), saying which.
+
+    A prior built in another world is used with a warning; one that lacks a modality, or was
+    pretrained on other inputs than ``input_size`` (when given), is refused (``PriorError``).
+    """
     from vamat_classify import model_store
-    from vamat_lab.pools import default_prior
+    from vamat_lab.pools import checked_prior, default_prior
 
     if choice == "auto":
-        folder = default_prior(model_store.MODELS_DIR)
+        folder = default_prior(model_store.MODELS_DIR, input_size=input_size or "cpu")
     else:
-        folder = None if choice == "none" else Path(choice)
+        folder = None if choice == "none" else checked_prior(Path(choice), input_size)
     logging.info("initialisation: scratch%s", f" and the prior {folder}" if folder else " only (no prior)")
     return str(folder) if folder else ""
 
@@ -264,7 +272,7 @@ def evaluate(args, settings, collection, materials, bags: list[Path], world: dic
     )
     splits = make_splits(datasets, settings)
     store = FoldStore(work / "folds")
-    fold_stages = run_study_folds(datasets, splits, settings, store, work / "features")
+    fold_stages = run_study_folds(datasets, splits, settings, store, work)
     stages.update({f"folds: {stage}": seconds for stage, seconds in fold_stages.items()})
     logging.info("stage 3/3 report into %s", args.output)
     started = time.perf_counter()

@@ -59,7 +59,7 @@ def synthetic_datasets(objects_per_material: int = 2) -> dict[str, ModalityDatas
 
 def run(root: Path, datasets: dict[str, ModalityDataset], settings: StudySettings = SETTINGS) -> Path:
     splits = make_splits(datasets, settings)
-    run_study_folds(datasets, splits, settings, FoldStore(root / "folds"), root / "features")
+    run_study_folds(datasets, splits, settings, FoldStore(root / "folds"), root)
     return write_study_report(
         root / "report",
         FoldStore(root / "folds"),

@@ -18,6 +18,7 @@ from vamat_classify.core.plots import plot_reliability
 from vamat_classify.core.statistics import Interval, t_interval
 from vamat_common.vocabulary import MODALITIES
 from vamat_lab.study.fold_models import PROTOCOL, FoldModel
+from vamat_lab.study.object_calibration import object_calibration_section
 from vamat_lab.study.report_format import interval_text
 from vamat_lab.study.settings import StudySettings
 
@@ -107,6 +108,9 @@ def calibration_section(
             f"Not calibrated: no validation fold ({settings.folds} folds; a study needs 3 or more for a fold "
             "to validate while another tests). Every temperature is 1, every likelihood uniform.",
         ], {"fitted": False, "rows": metrics}
+    object_lines, object_metrics = (
+        object_calibration_section(models, settings) if PROTOCOL in settings.protocols else ([], [])
+    )
     plot_reliability(
         reliability_panels(models),
         "by object: test samples of every fold, before and after temperature scaling",
@@ -123,8 +127,9 @@ def calibration_section(
     ]
     return [
         "## Calibration: temperature scaling on validation objects",
-        "Each fold's network gets the temperature T that minimises the NLL of its validation fold (the "
-        "fold after the test fold: objects it was not trained on); T > 1 softens an over-confident network. "
+        "Of the selected recognisers (the cell's). Each fold's recogniser gets the temperature T that "
+        "minimises the NLL of its validation fold (the fold after the test fold: objects it was not trained "
+        "on); T > 1 softens an over-confident recogniser. "
         "Test NLL and expected calibration error (10 equal-width bins of the top probability) before and "
         "after, mean over folds [95 % interval over folds]. T changes no prediction; the other tables use "
         "the probabilities before scaling. The adaptive stop rule trusts the calibrated ones.",
@@ -133,4 +138,5 @@ def calibration_section(
             table,
         ),
         f"![reliability]({RELIABILITY_IMAGE})",
-    ], {"fitted": True, "rows": metrics}
+        *object_lines,
+    ], {"fitted": True, "rows": metrics, "objects": object_metrics}

@@ -9,21 +9,25 @@ from __future__ import annotations
 
 import hashlib
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from vamat_classify.core import fusion, signal_baseline
-from vamat_classify.core.classifier import MaterialClassifier
 from vamat_classify.core.dataset import ModalityDataset
-from vamat_classify.core.experiment import embedding_set, train_network
-from vamat_classify.core.preprocess import PreprocessConfig
-from vamat_classify.core.priors import initialisation_name, weights_file
+from vamat_classify.core.experiment import embedding_set
 from vamat_classify.core.protocols import FoldParts, sample_key
-from vamat_classify.core.training import recipe
+from vamat_classify.core.recognisers import (
+    RecogniserSpec,
+    TrainedRecogniser,
+    select,
+    train_feature_kind,
+    train_network_kind,
+)
 from vamat_common.vocabulary import MODALITIES
 from vamat_lab.study.fold_store import FoldStore, TaskKey
-from vamat_lab.study.settings import BASELINE, PRIOR_SUFFIX, StudySettings, stable_digest
+from vamat_lab.study.settings import BASELINE, StudySettings, stable_digest
 
 
 def task_seed(settings: StudySettings, key: TaskKey) -> int:
@@ -35,50 +39,103 @@ def provenance(data: ModalityDataset, rows: np.ndarray) -> dict:
     return {"objects": [data.object_ids[i] for i in rows], "keys": [sample_key(data, i) for i in rows]}
 
 
-def network_task(
-    key: TaskKey, data: ModalityDataset, parts: FoldParts, settings: StudySettings
-) -> tuple[dict, dict]:
-    """Train one backbone on the fold; keep validation and test probabilities, train and test embeddings."""
-    backbone = key.model.removesuffix(PRIOR_SUFFIX)
-    weights = weights_file(Path(settings.prior), key.modality, backbone) if backbone != key.model else None
-    config = recipe(
-        key.modality,
-        backbone=backbone,
-        epochs=settings.epochs,
-        batch_size=settings.batch_size,
-        seed=task_seed(settings, key),
+def recogniser_spec(
+    settings: StudySettings, key: TaskKey, backbone: str, prepared: Path | None = None
+) -> RecogniserSpec:
+    prior = Path(settings.prior) if settings.prior else None
+    return RecogniserSpec(
+        backbone,
+        settings.input_size,
+        settings.epochs,
+        settings.tuned_epochs,
+        settings.batch_size,
+        task_seed(settings, key),
+        prior,
+        settings.device,
+        prepared,
     )
-    preprocess = PreprocessConfig.for_size(key.modality, settings.input_size)
-    subsets = {
-        "train": data.subset(parts.train),
-        "val": data.subset(parts.val),
-        "test": data.subset(parts.test),
-    }
-    model, metrics = train_network(subsets, config, preprocess, init_weights=weights, device=settings.device)
-    classifier = MaterialClassifier(model, preprocess, data.label_names, key.name, settings.device)
-    train_set, _ = embedding_set(classifier, subsets["train"])
-    _, val_probabilities = embedding_set(classifier, subsets["val"])  # to calibrate (calibration_section)
-    started = time.perf_counter()
-    test_set, probabilities = embedding_set(classifier, subsets["test"])
-    metrics["test_time_s"] = time.perf_counter() - started
-    arrays = {
-        "test_probabilities": probabilities,
-        "test_labels": subsets["test"].labels,
-        "test_embeddings": test_set.embeddings,
-        "train_embeddings": train_set.embeddings,
-        "train_labels": subsets["train"].labels,
-        "val_probabilities": val_probabilities,
-        "val_labels": subsets["val"].labels,
-    }
+
+
+def kind_tasks(
+    key: TaskKey,
+    data: ModalityDataset,
+    features: np.ndarray,
+    parts: FoldParts,
+    settings: StudySettings,
+    prepared: Path | None = None,
+) -> dict[str, tuple[dict, dict]]:
+    """Train the kind ``key.model`` names on the fold; return its results by model name.
+
+    A backbone's name trains the paper's recipe on it; ``tuned`` also fits ``hybrid`` on its
+    embedding (and ``hybrid`` trains ``tuned`` first), so both come back together. ``prepared``
+    caches the networks' prepared inputs.
+    """
+    subsets = {name: data.subset(getattr(parts, name)) for name in ("train", "val", "test")}
+    hand = {name: features[getattr(parts, name)] for name in ("train", "val", "test")}
+    if key.model in settings.backbones:
+        spec = recogniser_spec(settings, key, key.model, prepared)
+        return {key.model: results(train_network_kind("paper", subsets, spec), subsets, data, parts)}
+    if key.model == "features":
+        trained = train_feature_kind("features", subsets, hand, recogniser_spec(settings, key, ""))
+        return {key.model: results(trained, subsets, data, parts)}
+    network = "tuned" if key.model == "hybrid" else key.model
+    spec = recogniser_spec(settings, replace(key, model=network), settings.backbones[0], prepared)
+    trained = train_network_kind(network, subsets, spec)
+    out = {network: results(trained, subsets, data, parts)}
+    if network == "tuned":
+        out["hybrid"] = results(
+            train_feature_kind("hybrid", subsets, hand, spec, trained), subsets, data, parts
+        )
+    return out
+
+
+def results(
+    trained: TrainedRecogniser, subsets: dict[str, ModalityDataset], data: ModalityDataset, parts: FoldParts
+) -> tuple[dict, dict]:
+    """What the store keeps of a trained candidate: every part's probabilities and embeddings, its info."""
+    arrays: dict[str, np.ndarray] = {}
+    for part in ("train", "val", "test"):
+        started = time.perf_counter()
+        embeddings, probabilities = embedding_set(trained.classifier, subsets[part])
+        arrays |= {
+            f"{part}_probabilities": probabilities,
+            f"{part}_labels": subsets[part].labels,
+            f"{part}_embeddings": embeddings.embeddings,
+        }
+        if part == "test":
+            test_time_s = time.perf_counter() - started
     info = {
-        **metrics,
+        **trained.metrics,
+        "test_time_s": test_time_s,
+        "test_accuracy": float((arrays["test_probabilities"].argmax(1) == arrays["test_labels"]).mean())
+        if len(arrays["test_labels"])
+        else None,
+        "kind": trained.kind,
+        "family": trained.fields.get("feature_family", ""),
         "labels": list(data.label_names),
-        "test": provenance(data, parts.test),
-        "train": provenance(data, parts.train),
-        "val": provenance(data, parts.val),
-        "init": initialisation_name(weights),
+        **{part: provenance(data, getattr(parts, part)) for part in ("train", "val", "test")},
+        "init": trained.fields.get("config", {}).get("initialisation", "scratch"),
     }
     return arrays, info
+
+
+def validation_accuracy(arrays: dict) -> float:
+    labels = arrays.get("val_labels", np.zeros(0))
+    return float((arrays["val_probabilities"].argmax(1) == labels).mean()) if len(labels) else float("nan")
+
+
+def select_task(key: TaskKey, store: FoldStore, settings: StudySettings) -> tuple[dict, dict]:
+    """The fold's selected recogniser: the candidate with the best accuracy on its validation objects.
+
+    Only the candidates' validation results are compared; the winner's test results are copied.
+    """
+    loaded = {
+        model: store.load(replace(key, model=model)) for model in (settings.backbones[0], *settings.kinds)
+    }
+    scores = {model: validation_accuracy(arrays) for model, (arrays, _) in loaded.items()}
+    chosen = select(scores)
+    arrays, info = loaded[chosen]
+    return dict(arrays), {**info, "selected_kind": chosen, "val_accuracy_by_kind": scores}
 
 
 def baseline_task(
@@ -141,9 +198,7 @@ def fuse(key: TaskKey, store: FoldStore, settings: StudySettings) -> tuple[dict,
     train_time_s = time.perf_counter() - started
     test_features, test_labels, groups = fusion.sample_sets(sets("test"), 1, rng)
     started = time.perf_counter()
-    probabilities = (
-        predict(test_features) if len(test_features) else np.zeros((0, n_labels), np.float32)
-    )
+    probabilities = predict(test_features) if len(test_features) else np.zeros((0, n_labels), np.float32)
     info = {
         "train_time_s": train_time_s,
         "test_time_s": time.perf_counter() - started,

@@ -18,6 +18,7 @@ from vamat_classify.core.adaptive import AdaptiveConfig
 from vamat_classify.core.dataset import ModalityDataset
 from vamat_lab.study.adaptive import write_adaptive_sections
 from vamat_lab.study.fold_store import FoldStore
+from vamat_lab.study.recogniser_section import recogniser_metrics, recogniser_section
 from vamat_lab.study.report_format import write_csv
 from vamat_lab.study.report_numbers import StudyNumbers, study_numbers
 from vamat_lab.study.report_plots import figures, plot_finish
@@ -38,6 +39,7 @@ from vamat_lab.study.settings import StudySettings
 #: The headings every report has, in order (a reader and the tests can rely on them).
 SECTIONS = (
     "The answer: attention minus random",
+    "Recognisers: every candidate and the selected one",
     "Table 2",
     "Table 3",
     "Table 4",
@@ -79,6 +81,7 @@ def write_study_report(
     sections = [
         *opening(numbers, settings, output.name),
         *answer_section(numbers.differences, settings),
+        *recogniser_section(numbers.results, store, settings),
         *table_2(numbers.results, settings),
         *table_3(numbers.times),
         *voting_tables(numbers.results, settings),
@@ -99,6 +102,7 @@ def write_study_report(
         *world_section(world, stages, collection, settings),
     ]
     (output / "report.md").write_text("\n\n".join(sections) + "\n")
+    adaptive_metrics["selected"] = recogniser_metrics(store, settings)
     write_data(output, numbers, splits, settings, world, stages, collection, adaptive_metrics)
     return output / "report.md"
 

@@ -28,7 +28,7 @@ from vamat_classify.core.statistics import (
 from vamat_classify.core.voting import voting_accuracy
 from vamat_common.vocabulary import MODALITIES
 from vamat_lab.study.fold_store import FoldStore, TaskKey
-from vamat_lab.study.settings import FUSION, StudySettings, prior_model, stable_digest
+from vamat_lab.study.settings import StudySettings, prior_model, stable_digest
 
 VOTES = (1, 3, 5)
 VOTING_COMBINATIONS = 10  # random combinations of n samples drawn per test sample (n > 1)
@@ -109,7 +109,7 @@ def collect_results(store: FoldStore, settings: StudySettings, n_classes: int) -
     for protocol in settings.protocols:
         for strategy in settings.strategies:
             for model in (*settings.models, "baseline"):
-                for modality in (*MODALITIES, FUSION):
+                for modality in settings.modalities_of(model):
                     results.append(aggregate(store, settings, protocol, strategy, modality, model, n_classes))
     return results
 
@@ -201,7 +201,7 @@ def paired_differences(results: Sequence[Result], settings: StudySettings) -> li
     out = []
     for protocol in settings.protocols:
         for model in (*settings.models, "baseline"):
-            for modality in (*MODALITIES, FUSION):
+            for modality in settings.modalities_of(model):
                 attention = find(results, protocol, "attention", modality, model)
                 random = find(results, protocol, "random", modality, model)
                 if attention is None or random is None:
@@ -218,8 +218,8 @@ def init_differences(results: Sequence[Result], settings: StudySettings) -> list
     out = []
     for protocol in settings.protocols:
         for strategy in settings.strategies:
-            for backbone in settings.backbones:
-                for modality in (*MODALITIES, FUSION):
+            for backbone in ("tuned",):  # the prior fine-tuned against the same recipe from scratch
+                for modality in MODALITIES:
                     prior = find(results, protocol, strategy, modality, prior_model(backbone))
                     scratch = find(results, protocol, strategy, modality, backbone)
                     if prior is None or scratch is None:

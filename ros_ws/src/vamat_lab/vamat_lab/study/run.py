@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -25,10 +25,11 @@ from tqdm import tqdm
 
 from vamat_classify.core.dataset import ModalityDataset
 from vamat_classify.core.protocols import fold_parts, object_folds, sample_folds
+from vamat_classify.core.recognisers import SELECTED
 from vamat_classify.dataset_cache import load_bags
 from vamat_common.vocabulary import MODALITIES
 from vamat_lab.study.fold_store import FoldStore, TaskKey
-from vamat_lab.study.fold_tasks import baseline_features, baseline_task, fuse, network_task
+from vamat_lab.study.fold_tasks import baseline_features, baseline_task, fuse, kind_tasks, select_task
 from vamat_lab.study.settings import BASELINE, FUSION, StudySettings
 
 
@@ -71,13 +72,18 @@ def tag_repetition(datasets: Mapping[str, ModalityDataset], repetition: int) -> 
 
 
 def tasks(settings: StudySettings) -> Iterator[TaskKey]:
-    """Yield the study's tasks in run order: per fold the networks, the fusion, then the baseline."""
+    """Yield the study's tasks in run order: per fold every model of each modality, the fusions, the baseline.
+
+    ``selected`` follows the candidates it chooses among; a fusion follows its three modalities.
+    """
     for protocol in settings.protocols:
         for strategy in settings.strategies:
             for fold in range(settings.folds):
-                for model in settings.models:
-                    for modality in (*MODALITIES, FUSION):
+                for modality in MODALITIES:
+                    for model in settings.models:
                         yield TaskKey(protocol, strategy, fold, modality, model)
+                for model in settings.fused_models:
+                    yield TaskKey(protocol, strategy, fold, FUSION, model)
                 for modality in (*MODALITIES, FUSION):
                     yield TaskKey(protocol, strategy, fold, modality, BASELINE)
 
@@ -87,7 +93,7 @@ def run_study_folds(
     splits: StudySplits,
     settings: StudySettings,
     store: FoldStore,
-    feature_cache: Path,
+    cache: Path,
 ) -> dict[str, float]:
     """Run every task that ``store`` does not hold yet; return the wall time per stage (s).
 
@@ -99,14 +105,17 @@ def run_study_folds(
     stage_s: dict[str, float] = json.loads(timing.read_text()) if timing.is_file() else {}
     todo = [key for key in tasks(settings) if not store.has(key)]
     started = time.perf_counter()
-    features = {m: baseline_features(d, feature_cache) for m, d in datasets.items()} if todo else {}
+    features = {m: baseline_features(d, cache / "features") for m, d in datasets.items()} if todo else {}
     if todo:
         stage_s["baseline features"] = stage_s.get("baseline features", 0.0) + time.perf_counter() - started
     with tqdm(total=len(todo), desc="study folds", unit="task") as bar:
         for key in todo:
+            if store.has(key):  # ``tuned`` also stores ``hybrid``
+                bar.update(1)
+                continue
             bar.set_postfix_str(key.name)
             started = time.perf_counter()
-            run_task(key, datasets, features, splits, settings, store)
+            run_task(key, datasets, features, splits, settings, store, cache / "prepared")
             stage = key.model if key.modality != FUSION else f"{FUSION} {key.model}"
             stage_s[stage] = stage_s.get(stage, 0.0) + time.perf_counter() - started
             store.root.mkdir(parents=True, exist_ok=True)
@@ -133,20 +142,32 @@ def run_task(
     splits: StudySplits,
     settings: StudySettings,
     store: FoldStore,
+    prepared: Path | None = None,
 ) -> None:
-    """Run one task and store what it produced."""
+    """Run one task and store what it produced (a kind's task may produce two models' results).
+
+    ``prepared`` caches the networks' prepared inputs (``tensor_cache``).
+    """
     if key.modality == FUSION:
-        arrays, info = fuse(key, store, settings)
+        produced = {key.model: fuse(key, store, settings)}
+    elif key.model == SELECTED:
+        produced = {key.model: select_task(key, store, settings)}
     else:
         data = datasets[key.modality].select(strategy=key.strategy)
         rows = np.array(datasets[key.modality].strategies) == key.strategy  # select() keeps the order
         parts = fold_parts(
             data, key.protocol, splits.folds(key.protocol, key.strategy, key.modality), key.fold
         )
+        hand = features[key.modality][rows]
         if key.model == BASELINE:
-            arrays, info = baseline_task(data, features[key.modality][rows], parts, settings.seed)
+            produced = {key.model: baseline_task(data, hand, parts, settings.seed)}
         else:
-            arrays, info = network_task(key, data, parts, settings)
-    store.save(key, arrays, info)
-    if info.get("test_accuracy") is not None:
-        tqdm.write(f"{key.name}: test accuracy {info['test_accuracy']:.3f} ({info['train_time_s']:.1f} s)")
+            produced = kind_tasks(key, data, hand, parts, settings, prepared)
+    for model, (arrays, info) in produced.items():
+        store.save(replace(key, model=model), arrays, info)
+        if info.get("test_accuracy") is not None:
+            chosen = f", {info['selected_kind']}" if "selected_kind" in info else ""
+            tqdm.write(
+                f"{key.protocol}/{key.strategy}/fold{key.fold}/{key.modality}-{model}: test accuracy "
+                f"{info['test_accuracy']:.3f} ({info['train_time_s']:.1f} s{chosen})"
+            )

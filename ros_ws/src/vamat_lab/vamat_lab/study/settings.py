@@ -16,9 +16,10 @@ from vamat_classify.core.models import BACKBONES
 from vamat_classify.core.preprocess import INPUT_SIZES
 from vamat_classify.core.priors import PRIOR_INFO
 from vamat_classify.core.protocols import PROTOCOLS
+from vamat_classify.core.recognisers import SELECTED, candidates
+from vamat_common.vocabulary import MODALITIES
 
 BASELINE = "baseline"  # the model name of the signal baseline in results
-PRIOR_SUFFIX = "+prior"  # a backbone's model name when it starts from the study's prior
 FUSION = "fusion"  # the modality name of fused results
 
 
@@ -27,7 +28,8 @@ class StudySettings:
     """What decides a study's numbers once its samples are fixed; stored beside its results."""
 
     folds: int = 5  # k of both protocols' k-fold
-    epochs: int = 6  # maximum training epochs per network (touch stops early)
+    epochs: int = 6  # training epochs of the paper's recipe (touch stops early)
+    tuned_epochs: int = 12  # epochs of the tuned recipe
     batch_size: int = 16
     input_size: str = "cpu"  # one of preprocess.INPUT_SIZES: "cpu" 112 px, "224" the paper's, "64" smoke runs
     backbones: tuple[str, ...] = ("resnet18",)  # first: the one of Tables 2, 4-6
@@ -35,13 +37,13 @@ class StudySettings:
     seed: int = 0  # seeds the folds, every network, the fusion and the voting draws
     protocols: tuple[str, ...] = PROTOCOLS
     strategies: tuple[str, ...] = ("attention", "random")
-    prior: str = ""  # a prior folder (scripts/pretrain.py): each backbone also runs from it, beside scratch
+    prior: str = ""  # a prior folder (scripts/pretrain.py): the prior kinds run from it
     device: str = "cpu"
 
     def validate(self) -> StudySettings:
         if self.folds < 2:
             raise DatasetError(f"a study needs at least 2 folds, got {self.folds}")
-        if self.epochs < 1 or self.fusion_epochs < 1 or self.batch_size < 1:
+        if min(self.epochs, self.tuned_epochs, self.fusion_epochs, self.batch_size) < 1:
             raise DatasetError("epochs, fusion epochs and batch size must be positive")
         if self.input_size not in INPUT_SIZES:
             raise DatasetError(f"unknown input size {self.input_size!r}; known: {list(INPUT_SIZES)}")
@@ -57,9 +59,24 @@ class StudySettings:
         return self
 
     @property
+    def kinds(self) -> tuple[str, ...]:
+        """The recogniser kinds of every fold besides the paper's networks (prior ones with a prior)."""
+        return tuple(k for k in candidates(bool(self.prior)) if k != "paper")
+
+    @property
     def models(self) -> tuple[str, ...]:
-        """The networks of every fold: each backbone from scratch, then from the prior if there is one."""
-        return (*self.backbones, *(prior_model(b) for b in self.backbones if self.prior))
+        """Every fold's results: the paper's network per backbone, the other kinds, the selected one."""
+        return (*self.backbones, *self.kinds, SELECTED)
+
+    @property
+    def fused_models(self) -> tuple[str, ...]:
+        """The models whose three modalities are also fused: the paper's networks and the selected ones."""
+        return (*self.backbones, SELECTED)
+
+    def modalities_of(self, model: str) -> tuple[str, ...]:
+        """The modalities ``model`` has results of: the three, and the fusion where it is fused."""
+        fused = model in (*self.fused_models, BASELINE)
+        return (*MODALITIES, *((FUSION,) if fused else ()))
 
     def as_dict(self) -> dict:
         return {
@@ -69,9 +86,9 @@ class StudySettings:
         }
 
 
-def prior_model(backbone: str) -> str:
-    """Return the model name of ``backbone`` started from the study's prior."""
-    return f"{backbone}{PRIOR_SUFFIX}"
+def prior_model(model: str) -> str:
+    """Return the model name of the kind ``model`` started from the study's prior (``prior_tuned``)."""
+    return f"prior_{model}"
 
 
 def stable_digest(*parts: object) -> str:
