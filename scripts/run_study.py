@@ -135,9 +135,9 @@ def add_training_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--prior",
         default="auto",
-        help="also train every network from this prior folder (scripts/pretrain.py), beside scratch; "
-        f"auto: the default prior under {model_store.priors_dir()}/ if it was built for this world; "
-        "none: scratch only",
+        help="also train the prior kinds (prior_tuned, prior_linear) from this prior folder "
+        f"(scripts/pretrain.py); auto: the default prior under {model_store.priors_dir()}/ if one was "
+        "built, in any world (another world's with a warning); none: no prior kinds",
     )
 
 
@@ -210,7 +210,7 @@ def study_settings(args: argparse.Namespace):
         protocols=tuple(p for p in args.protocols.split(",") if p),
         fusion_epochs=args.fusion_epochs,
         seed=args.seed,
-        prior=resolve_prior(args.prior),
+        prior=resolve_prior(args.prior, args.input_size),
         device=args.device,
     ).validate()
 
