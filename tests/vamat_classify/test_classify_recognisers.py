@@ -121,3 +121,28 @@ def test_the_exponent_of_duplicated_samples_is_one_half() -> None:
     exponent, fitted = calibration.fit_object_exponent(groups, labels)
     assert fitted and abs(exponent - 0.5) < 0.05, exponent
     assert calibration.fit_object_exponent([p[None] for p in [np.ones(6) / 6]], [0]) == (1.0, False)
+
+
+def test_the_prior_kinds_start_from_the_prior_and_the_linear_one_keeps_it(vision: ModalityDataset,
+                                                                         tmp_path: Path) -> None:
+    """prior_tuned starts from the prior's weights; prior_linear trains its head only, batch norm included."""
+    import torch
+    from torchvision import models
+
+    from vamat_classify.core.priors import prior_weights
+    from vamat_classify.core.recognisers import train_candidates
+
+    torch.manual_seed(7)
+    prior = models.resnet18(weights=None)
+    torch.save(prior.state_dict(), prior_weights(tmp_path, "vision", "resnet18"))
+    split = split_by_object(object_materials([vision]), n_splits=3, seed=0)
+    parts = {name: vision.select(objects=objects) for name, objects in
+             (("train", split.train_objects), ("val", split.val_objects), ("test", split.test_objects))}
+    spec = RecogniserSpec(input_size="64", tuned_epochs=1, batch_size=8, prior=tmp_path)
+    trained = train_candidates(("prior_tuned", "prior_linear"), parts, {}, spec)
+    start = {k: v for k, v in prior.state_dict().items() if not k.startswith("fc.")}
+    linear = trained["prior_linear"].fields["model_state"]
+    assert all(torch.equal(linear[f"backbone.{k}"], v) for k, v in start.items())  # frozen, BN stats too
+    tuned = trained["prior_tuned"].fields["model_state"]
+    assert not torch.equal(tuned["backbone.conv1.weight"], start["conv1.weight"])  # fine-tuned
+    assert trained["prior_tuned"].fields["config"]["initialisation"].startswith("weights")
