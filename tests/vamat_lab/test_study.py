@@ -26,7 +26,7 @@ from vamat_lab.study.results import SUMMARY_COLUMNS, group_confusion
 from vamat_lab.study.run import make_splits, run_study_folds, tasks
 from vamat_lab.study.settings import StudySettings
 
-SETTINGS = StudySettings(folds=2, epochs=1, fusion_epochs=2, input_size="64")
+SETTINGS = StudySettings(folds=2, epochs=1, tuned_epochs=1, fusion_epochs=2, input_size="64")
 COUNTS = {"attention": 2, "random": 3}
 
 
@@ -179,7 +179,9 @@ def test_an_interrupted_study_resumes_to_the_same_numbers(
     finished: tuple[Path, dict], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     root, datasets = finished
-    settings = StudySettings(folds=2, epochs=1, fusion_epochs=2, input_size="64", protocols=("by_object",))
+    settings = StudySettings(
+        folds=2, epochs=1, tuned_epochs=1, fusion_epochs=2, input_size="64", protocols=("by_object",)
+    )
     real_run_task = study_run.run_task
     done: list[TaskKey] = []
 
@@ -230,20 +232,27 @@ def test_a_study_with_a_prior_compares_it_with_scratch_for_every_modality_and_st
         {"pool": "tinypool", "objects": 12},
     )
     settings = StudySettings(
-        folds=2, epochs=1, fusion_epochs=2, input_size="64", protocols=("by_object",), prior=str(prior)
+        folds=2,
+        epochs=1,
+        tuned_epochs=1,
+        fusion_epochs=2,
+        input_size="64",
+        protocols=("by_object",),
+        prior=str(prior),
     )
-    assert settings.models == ("resnet18", "resnet18+prior")
+    kinds = ("tuned", "features", "hybrid", "prior_tuned", "prior_linear")
+    assert settings.models == ("resnet18", *kinds, "selected")
     report = run(tmp_path, datasets, settings).read_text()
     section = report.split("## Scratch against the pool prior", 1)[1].split("\n## ", 1)[0]
     assert "`tinypool`" in section and "2 categories" in section
     rows = [line for line in section.splitlines() if line.startswith("| by object")]
-    assert len(rows) == 2 * 4  # strategies x (three modalities and fusion)
+    assert len(rows) == 2 * 3  # strategies x the three modalities: prior_tuned against tuned
     _, info = FoldStore(tmp_path / "folds").load(
-        TaskKey("by_object", "random", 0, "vision", "resnet18+prior")
+        TaskKey("by_object", "random", 0, "vision", "prior_tuned")
     )
     assert info["init"] == f"prior {prior.name}"
     with (tmp_path / "report" / "summary.csv").open() as stream:
         compared = [row for row in csv.DictReader(stream) if row["init"] == "prior-scratch"]
     assert {(row["strategy"], row["modality"]) for row in compared} == {
-        (s, m) for s in ("attention", "random") for m in (*MODALITIES, "fusion")
+        (s, m) for s in ("attention", "random") for m in MODALITIES
     }

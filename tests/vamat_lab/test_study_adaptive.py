@@ -50,9 +50,10 @@ def fake_store(root: Path, folds: int) -> FoldStore:
                         "objects": [o for o, _ in rows],
                         "keys": [f"{o}:{strategy}#{i}" for o, i in rows],
                     },
+                    "val": {"objects": [f"v{o}" for o, _ in rows] if folds >= 3 else []},
                     "labels": ["a", "b", "c"],
                 }
-                store.save(TaskKey("by_object", strategy, fold, modality, "resnet18"), arrays, info)
+                store.save(TaskKey("by_object", strategy, fold, modality, "selected"), arrays, info)
     return store
 
 

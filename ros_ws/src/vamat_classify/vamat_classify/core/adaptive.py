@@ -11,8 +11,9 @@ full output. Within a modality candidates are taken in the attention plan's orde
 or most salient point first): the model does not tell one point of a modality from another.
 
 The episode stops, checked in this order before every probe: the top probability reaches the
-threshold (``confident``); the probe count or the cost budget is spent, or no candidate left fits
-the cost budget (``budget``); every candidate was used (``exhausted``).
+threshold (``confident``; a threshold of 1 never stops it, since a float posterior saturates);
+the probe count or the cost budget is spent, or no candidate left fits the cost budget
+(``budget``); every candidate was used (``exhausted``).
 """
 
 from __future__ import annotations
@@ -133,7 +134,9 @@ def decide(config: AdaptiveConfig, posterior_now: np.ndarray, gains: Mapping[str
     Ties go to the cheaper modality, then to the order of ``MODALITIES``; within a modality the
     next candidate is the first unused one of the plan.
     """
-    if np.size(posterior_now) and float(np.max(posterior_now)) >= config.threshold:
+    top = float(np.max(posterior_now)) if np.size(posterior_now) else 0.0
+    # A threshold of 1 never stops: a float posterior saturates at 1 long before it is certain.
+    if config.threshold < 1.0 and top >= config.threshold:
         return Stop(StopReason.CONFIDENT)
     if sum(used.values()) >= config.max_probes:
         return Stop(StopReason.BUDGET)

@@ -49,7 +49,7 @@ def object_rows(models: Mapping[tuple, FoldModel], settings: StudySettings) -> l
     """Per strategy and modality (and all three): objects, exponent, NLL, ECE, accuracy before and after."""
     rows = []
     for strategy in settings.strategies:
-        for name, modalities in ((m, (m,)) for m in MODALITIES), ((ALL, MODALITIES),):
+        for name, modalities in [*((m, (m,)) for m in MODALITIES), (ALL, MODALITIES)]:
             row: dict = {"strategy": strategy, "modality": FUSION if name == ALL else name}
             for when, tempered in (("before", False), ("after", True)):
                 groups, labels = episode_groups(models, settings, strategy, modalities, tempered)
