@@ -196,7 +196,8 @@ def test_an_interrupted_study_resumes_to_the_same_numbers(
         run(tmp_path, datasets, settings)
     monkeypatch.setattr(study_run, "run_task", real_run_task)
     finished_before = [key for key in tasks(settings) if FoldStore(tmp_path / "folds").has(key)]
-    assert finished_before == done
+    companions = [key for key in finished_before if key not in done]  # tuned's task stores hybrid too
+    assert set(done) <= set(finished_before) and {key.model for key in companions} == {"hybrid"}
     run(tmp_path, datasets, settings)
     resumed = (tmp_path / "report" / "summary.csv").read_text()
     assert resumed == run(tmp_path / "fresh", datasets, settings).with_name("summary.csv").read_text()
