@@ -43,7 +43,7 @@ KINDS: dict[str, RecogniserKind] = {
             "tuned",
             "network",
             "from scratch: AdamW 1e-3, one-cycle, label smoothing 0.1, "
-            "geometric augmentation, early stopping",
+            "geometric augmentation, 12 epochs, 64 px images",
         ),
         RecogniserKind("prior_tuned", "network", "the pool prior, fine-tuned with the tuned recipe", True),
         RecogniserKind("prior_linear", "network", "the pool prior frozen, a linear head", True),
