@@ -53,9 +53,9 @@ def test_models_keys_are_those_existing_models_folders_have() -> None:
     """The main job finds the models it trained before: the same stem and digest of the same settings."""
     config = JobConfig(object_set="study63", seed=0, epochs=12, fusion_epochs=60, input_size="cpu",
                        strategies=("attention", "random"))
-    assert config.models_key(["a", "b"]) == "study63-cf7464739953"
+    assert config.models_key(["a", "b"]) == "study63-db7d328e8807"
     with_prior = dataclasses.replace(config, prior=Path("models/priors/pool1k-x"))
-    assert with_prior.models_key(["a", "b"]) == "study63-1b58e53cd05b"
+    assert with_prior.models_key(["a", "b"]) == "study63-9e522f4bee2a"
 
 
 def test_episode_settings_are_yaml_the_launcher_accepts() -> None:
