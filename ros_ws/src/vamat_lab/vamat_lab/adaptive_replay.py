@@ -9,7 +9,7 @@ is decided as it was live. Nothing here knows ROS: it reads bags.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -88,8 +88,13 @@ def vote_table(votes: Iterable[Any]) -> dict[str, dict[str, dict[int, dict[str, 
     return table
 
 
-def check_replay(live_bag: Path, replay_bag: Path) -> ReplayCheck:
-    """Check every recorded step of ``live_bag`` against the votes and decisions of ``replay_bag``."""
+def check_replay(live_bag: Path, replay_bag: Path,
+                 exponents: Mapping[str, float] | None = None) -> ReplayCheck:
+    """Check every recorded step of ``live_bag`` against the votes and decisions of ``replay_bag``.
+
+    ``exponents`` are the fusion's per-modality tempering of an object's samples (its checkpoint's).
+    """
+    exponents = dict(exponents or {})
     steps = messages(live_bag, STEP_TYPE)
     votes = vote_table(messages(replay_bag, VOTE_TYPE))
     check = ReplayCheck(steps=len(steps), episodes=len({s.episode_id for s in steps}))
@@ -106,7 +111,9 @@ def check_replay(live_bag: Path, replay_bag: Path) -> ReplayCheck:
         labels = list(step.labels)
         samples = [np.array([episode[m][i][label] for label in labels]) for m in MODALITIES
                    for i in range(counts[m])]
-        difference = float(np.abs(posterior(samples, len(labels)) - np.asarray(step.probabilities)).max())
+        tempering = [exponents.get(m, 1.0) for m in MODALITIES for _ in range(counts[m])]
+        recomputed = posterior(samples, len(labels), tempering)
+        difference = float(np.abs(recomputed - np.asarray(step.probabilities)).max())
         check.largest_difference = max(check.largest_difference, difference)
         if difference > POSTERIOR_TOLERANCE:
             check.posteriors_differ.append(f"{name}: the replay's votes give a posterior {difference:.2g} "

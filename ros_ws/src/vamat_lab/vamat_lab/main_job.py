@@ -27,7 +27,9 @@ from vamat_classify.model_store import (
     DEFAULT_EPOCHS,
     DEFAULT_FUSION_EPOCHS,
     DEFAULT_INPUT_SIZE,
+    FUSION,
     MODELS_DIR,
+    checkpoint_path,
     checkpoints,
     is_complete,
     keyed_name,
@@ -217,6 +219,16 @@ def model_settings(models: Path) -> tuple[str, ...]:
             f"fusion.fusion_checkpoint={paths['fusion']}")
 
 
+def fusion_exponents(models: Path | None) -> dict[str, float]:
+    """The fusion checkpoint's tempering of each modality's samples (none without models)."""
+    if models is None or not checkpoint_path(models, FUSION).is_file():
+        return {}
+    from vamat_classify.checkpoint import load_checkpoint
+
+    calibrations = load_checkpoint(checkpoint_path(models, FUSION), kind="fusion").get("likelihoods", {})
+    return {m: float(c["object_exponent"]) for m, c in calibrations.items() if "object_exponent" in c}
+
+
 def replay(options: launcher.LaunchOptions, replayed_bag: Path, models: Path | None) -> int:
     """Run the replay cell, then report its decisions against the replayed bag's ground truth.
 
@@ -244,7 +256,7 @@ def replay(options: launcher.LaunchOptions, replayed_bag: Path, models: Path | N
     print(f"\nreplay of {replayed_bag}:\n{format_table(results)}\nbag: {plan.bag_path}")
     if code == launcher.EXIT_INTERRUPTED:
         return code  # a partial replay reproduces only part of the run: nothing to check
-    check = check_replay(replayed_bag, plan.bag_path)
+    check = check_replay(replayed_bag, plan.bag_path, fusion_exponents(models))
     if check.steps:
         print(check.summary())
         if not check.reproduced:
